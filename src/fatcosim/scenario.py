@@ -1,0 +1,874 @@
+"""TOML scenario files (docs/scenarios.md) -> validated, typed, frozen `Scenario` objects."""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, NamedTuple
+
+from .profiles import MAX_TABLE_ROWS, Profile, Quintic
+
+__all__ = [
+    "ScenarioError",
+    "Scenario",
+    "RunConfig",
+    "PlantConfig",
+    "EnvironmentConfig",
+    "ReferenceConfig",
+    "ControllerConfig",
+    "AdaptationConfig",
+    "RobustConfig",
+    "Kinematics",
+    "DEFAULT_FMU",
+    "DEFAULT_L1",
+    "DEFAULT_L2",
+    "load_scenario",
+    "scenario_from_dict",
+    "apply_overrides",
+    "scenario_to_dict",
+    "dumps_toml",
+    "env_parameters",
+]
+
+#: The default plant FMU (built from plant_src/ when missing or stale); ``PlantConfig.fmu`` is
+#: None when the scenario names no FMU or names exactly this path.
+DEFAULT_FMU = Path("fmus/FingerPlant.fmu")
+#: The plant's default link lengths [m] (equations.md §2), used for ``controller.kinematics``
+#: when neither it nor ``plant.parameters`` gives them.
+DEFAULT_L1 = 0.045
+DEFAULT_L2 = 0.035
+
+_VARIANTS = ("constant_stiffness", "varying_stiffness")
+_ROOTS = ("slow", "fast")
+_ROBUST_FUNCTIONS = ("sgn", "continuous")
+_PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?\Z")
+_SCENARIO_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+\-]*\Z")
+_EXPECTED_NAME = re.compile(r"expected_[A-Za-z0-9_]+\Z")
+_MISSING = object()
+
+
+# --------------------------------------------------------------------------- errors
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; ``str()`` is one line ``"<file>: <key>: <problem>"``.
+
+    Parameters
+    ----------
+    file : str
+        The scenario file as given.
+    key : str or None
+        The dotted key at fault (``"controller.k_f"``), ``"--set"`` for a malformed
+        override, or None for a file that cannot be read or parsed at all.
+    message : str
+        What is wrong.
+    from_set : bool
+        True when the offending value came from a ``--set`` override.
+    """
+
+    def __init__(self, file: str, key: str | None, message: str, from_set: bool = False):
+        self.file = str(file)
+        self.key = key
+        self.message = message
+        self.from_set = from_set
+        text = message + (" (from --set)" if from_set else "")
+        text = " ".join(text.split())  # exactly one line
+        super().__init__(f"{self.file}: {key}: {text}" if key else f"{self.file}: {text}")
+
+
+# --------------------------------------------------------------------------- dataclasses
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The ``[run]`` table: time grid and the instability limits.
+
+    Parameters
+    ----------
+    stop_time : float
+        End of the run [s], > start_time.
+    step : float
+        Communication step = control period [s], 0 < step <= stop_time, dividing
+        ``stop_time - start_time``.
+    start_time : float
+        Start of the run [s].
+    t_eval : float
+        Metrics are taken over ``t >= t_eval`` [s].
+    max_force, max_torque, max_position_error : float
+        ``|f_e|`` [N], ``|tau|`` [N.m], ``|X - X_d|`` [m] above which a run is unstable.
+    """
+
+    stop_time: float
+    step: float
+    start_time: float = 0.0
+    t_eval: float = 0.15
+    max_force: float = 1000.0
+    max_torque: float = 100.0
+    max_position_error: float = 0.05
+
+    @property
+    def n_steps(self) -> int:
+        """Number of communication steps, ``round((stop_time - start_time) / step)``."""
+        return round((self.stop_time - self.start_time) / self.step)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The ``[plant]`` table.
+
+    Parameters
+    ----------
+    fmu : Path or None
+        The plant FMU; None means the default built FMU (`DEFAULT_FMU`).
+    parameters : dict of str to float, int or bool
+        FMU parameter name (``"h_int"``, ``"xe_t[1]"``) -> start value. The environment
+        parameters ``xe_*`` / ``ke_*`` are not allowed here: see `env_parameters`.
+    """
+
+    fmu: Path | None = None
+    parameters: dict[str, float | int | bool] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EnvironmentConfig:
+    """The wall: location ``x_e`` [m] and stiffness ``k_e`` [N/m] (equations.md §2)."""
+
+    x_e: Profile
+    k_e: Profile
+
+
+@dataclass(frozen=True)
+class ReferenceConfig:
+    """Desired tip position ``x_d``, ``y_d`` [m] and desired force ``f_d`` [N] (equations.md §3)."""
+
+    x_d: Profile | Quintic
+    y_d: Profile | Quintic
+    f_d: Profile | Quintic
+
+
+@dataclass(frozen=True)
+class AdaptationConfig:
+    """``[controller.adaptation]``: each law's Q^-1 as a scalar (equations.md §4), all >= 0.
+
+    ``sigma`` is the sigma-modification (32); 0 turns it off.
+    """
+
+    Q1: float = 0.0
+    Q2: float = 0.0
+    Q3: float = 0.0
+    Q4: float = 0.0
+    Q6: float = 0.0
+    Q6v: float = 0.0
+    Q7v: float = 0.0
+    sigma: float = 0.0
+
+
+@dataclass(frozen=True)
+class RobustConfig:
+    """``[controller.robust]``: the robust term (26)-(27), (46)-(47).
+
+    Parameters
+    ----------
+    delta : float
+        delta_robust >= 0; 0 turns the term off.
+    function : str
+        ``"sgn"`` or ``"continuous"`` (``e_f / (delta_ef + |e_f|)``).
+    delta_ef : float
+        Boundary-layer width of the continuous function [N], > 0.
+    """
+
+    delta: float = 0.0
+    function: str = "continuous"
+    delta_ef: float = 0.04
+
+
+class Kinematics(NamedTuple):
+    """Link lengths the controller uses [m] (a plain ``(l1, l2)`` tuple with names)."""
+
+    l1: float
+    l2: float
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The ``[controller]`` table: the FAT adaptive impedance controller's gains.
+
+    Parameters
+    ----------
+    variant : str
+        ``"constant_stiffness"`` (8)-(10) or ``"varying_stiffness"`` (34)-(36).
+    n_basis : int
+        Number of Fourier terms, 1..101.
+    basis_period : float
+        T_F [s], > 0.
+    k_e_guess, x_e_guess : float
+        k'_e [N/m] (> 0) and x'_e [m].
+    K, K1, K2, K3 : (float, float)
+        Control-law gains (57) per axis [x, y], >= 0.
+    B_d, K_d, M_d : (float, float)
+        Target impedance per axis, > 0 (M_d is the free-space inertia).
+    k_f : float
+        Force error factor (x only), >= 0.
+    dz : (float, float)
+        Smoothing of Z / (|Z| + dz) in (57), > 0.
+    free_space_root : (str, str)
+        Per axis, which root of ``m s^2 - b s + k`` is alpha: ``"slow"`` or ``"fast"``.
+    adaptation : AdaptationConfig
+    robust : RobustConfig
+    kinematics : Kinematics
+    """
+
+    variant: str
+    k_e_guess: float
+    x_e_guess: float
+    K: tuple[float, float]
+    K1: tuple[float, float]
+    K2: tuple[float, float]
+    K3: tuple[float, float]
+    B_d: tuple[float, float]
+    K_d: tuple[float, float]
+    k_f: float
+    dz: tuple[float, float]
+    n_basis: int = 11
+    basis_period: float = 2.0
+    M_d: tuple[float, float] = (1.0, 1.0)
+    free_space_root: tuple[str, str] = ("slow", "fast")
+    adaptation: AdaptationConfig = AdaptationConfig()
+    robust: RobustConfig = RobustConfig()
+    kinematics: Kinematics = Kinematics(DEFAULT_L1, DEFAULT_L2)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario file, validated.
+
+    Parameters
+    ----------
+    name : str
+        The output folder name.
+    description, paper_claim : str
+        Free text ("" when absent).
+    expected_max_abs_ef, expected_rms_ef : float or None
+        The independent figures (equations.md §7) [N].
+    expected : dict of str to float
+        Any other top-level ``expected_*`` numbers, keyed by their full name.
+    run, plant, environment, references, controller
+        The tables of the file.
+    source : Path or None
+        The file it was loaded from (not compared).
+    """
+
+    name: str
+    description: str
+    paper_claim: str
+    expected_max_abs_ef: float | None
+    expected_rms_ef: float | None
+    expected: dict[str, float]
+    run: RunConfig
+    plant: PlantConfig
+    environment: EnvironmentConfig
+    references: ReferenceConfig
+    controller: ControllerConfig
+    source: Path | None = field(default=None, compare=False)
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+def _type_name(v: Any) -> str:
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, int):
+        return "integer"
+    if isinstance(v, float):
+        return "float"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, list):
+        return "array"
+    if isinstance(v, dict):
+        return "table"
+    return "date/time"
+
+
+def _show(v: Any) -> str:
+    """Short TOML-ish rendering of a value for messages."""
+    try:
+        text = _toml_value(v)
+    except TypeError:
+        text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _got(v: Any) -> str:
+    return f"got {_type_name(v)} {_show(v)}"
+
+
+def _related(a: str, b: str) -> bool:
+    """True if dotted key a is b, or one is a table (or element) prefix of the other."""
+    if a == b:
+        return True
+    short, long_ = (a, b) if len(a) < len(b) else (b, a)
+    return long_.startswith(short) and long_[len(short)] in ".["
+
+
+class _Ctx:
+    """The file name and the overridden keys, for error messages."""
+
+    def __init__(self, file: str, overridden: Iterable[str] = ()):
+        self.file = file
+        self.overridden = tuple(overridden)
+
+    def error(self, key: str, message: str) -> ScenarioError:
+        from_set = any(_related(key, o) for o in self.overridden)
+        return ScenarioError(self.file, key, message, from_set)
+
+
+class _Table:
+    """One TOML table being read: typed getters that raise `ScenarioError` naming the key."""
+
+    def __init__(self, ctx: _Ctx, data: Any, key: str, allowed: Iterable[str],
+                 extra: Callable[[str], bool] | None = None):
+        self.ctx = ctx
+        self.key = key
+        if not isinstance(data, dict):
+            raise ctx.error(key, f"expected a table, {_got(data)}")
+        self.data = data
+        allowed = tuple(allowed)
+        for name in data:
+            if name not in allowed and not (extra and extra(name)):
+                allowed_text = ", ".join(allowed) + (", expected_*" if extra else "")
+                raise ctx.error(self.path(name), f"unknown key; allowed: {allowed_text}")
+
+    def path(self, name: str) -> str:
+        return f"{self.key}.{name}" if self.key else name
+
+    def error(self, name: str, message: str) -> ScenarioError:
+        return self.ctx.error(self.path(name), message)
+
+    def raw(self, name: str, default: Any = _MISSING) -> Any:
+        if name in self.data:
+            return self.data[name]
+        if default is _MISSING:
+            raise self.error(name, "required key missing")
+        return default
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def sub(self, name: str, allowed: Iterable[str], required: bool = True) -> _Table:
+        """The sub-table ``name`` (an empty one when optional and absent)."""
+        if name not in self.data:
+            if required:
+                raise self.error(name, "required table missing")
+            return _Table(self.ctx, {}, self.path(name), allowed)
+        return _Table(self.ctx, self.data[name], self.path(name), allowed)
+
+    def number(self, name: str, default: Any = _MISSING, **bounds: float) -> float:
+        v = self.raw(name, default)
+        return _check_number(self.ctx, self.path(name), v, **bounds)
+
+    def integer(self, name: str, default: Any = _MISSING, lo: int | None = None,
+                hi: int | None = None) -> int:
+        v = self.raw(name, default)
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(name, f"expected an integer, {_got(v)}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise self.error(name, f"must be in {lo}..{hi}, got {v}")
+        return v
+
+    def string(self, name: str, default: Any = _MISSING,
+               choices: tuple[str, ...] | None = None) -> str:
+        v = self.raw(name, default)
+        if not isinstance(v, str):
+            raise self.error(name, f"expected a string, {_got(v)}")
+        if choices is not None and v not in choices:
+            raise self.error(name, f"must be one of {', '.join(map(repr, choices))}, got {v!r}")
+        return v
+
+    def pair(self, name: str, default: Any = _MISSING, **bounds: float) -> tuple[float, float]:
+        v = self.raw(name, default)
+        key = self.path(name)
+        if isinstance(v, tuple):
+            v = list(v)
+        if not isinstance(v, list) or len(v) != 2:
+            what = f"got array of {len(v)}" if isinstance(v, list) else _got(v)
+            raise self.ctx.error(key, f"expected an array of 2 numbers [x, y], {what}")
+        return tuple(_check_number(self.ctx, key, x, element=i, **bounds)
+                     for i, x in enumerate(v))  # type: ignore[return-value]
+
+    def string_pair(self, name: str, default: Any, choices: tuple[str, ...]) -> tuple[str, str]:
+        v = self.raw(name, default)
+        if isinstance(v, tuple):
+            v = list(v)
+        if (not isinstance(v, list) or len(v) != 2
+                or not all(isinstance(x, str) and x in choices for x in v)):
+            raise self.error(name, f"expected an array of 2 strings, each one of "
+                                   f"{', '.join(map(repr, choices))}, got {_show(v)}")
+        return (v[0], v[1])
+
+
+def _check_number(ctx: _Ctx, key: str, v: Any, element: int | None = None,
+                  gt: float | None = None, ge: float | None = None,
+                  lt: float | None = None, le: float | None = None) -> float:
+    where = "" if element is None else f"element {element} "
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ctx.error(key, f"{where}expected a number, {_got(v)}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise ctx.error(key, f"{where}must be finite, got {_show(x)}")
+    for op, lim, ok in (("> ", gt, lambda: x > gt), (">= ", ge, lambda: x >= ge),
+                        ("< ", lt, lambda: x < lt), ("<= ", le, lambda: x <= le)):
+        if lim is not None and not ok():
+            bound = int(lim) if float(lim).is_integer() and abs(lim) < 1e15 else float(lim)
+            raise ctx.error(key, f"{where}must be {op}{_show(bound)}, got {_show(x)}")
+    return x
+
+
+_PROFILE_KEYS = ("kind", "table", "offset", "amplitude", "period", "phase", "start")
+_QUINTIC_KEYS = ("kind", "v0", "v1", "t0", "t1")
+
+
+def _profile(parent: _Table, name: str, environment: bool) -> Profile | Quintic:
+    """Read a profile (or, for references, a quintic) table."""
+    key = parent.path(name)
+    data = parent.raw(name)
+    if not isinstance(data, dict):
+        raise parent.ctx.error(key, f"expected a table, {_got(data)}")
+    kinds = ("profile",) if environment else ("profile", "quintic")
+    kind = _Table(parent.ctx, data, key, data.keys()).string("kind", "profile", kinds)
+    if kind == "quintic":
+        t = _Table(parent.ctx, data, key, _QUINTIC_KEYS)
+        t0 = t.number("t0", 0.0)
+        return Quintic(v0=t.number("v0"), v1=t.number("v1"), t0=t0, t1=t.number("t1", gt=t0))
+    allowed = _PROFILE_KEYS[:-1] if environment else _PROFILE_KEYS
+    if environment and "start" in data:
+        raise parent.ctx.error(f"{key}.start", "not allowed for the environment (the plant's "
+                               f"sinusoid is always on); allowed: {', '.join(allowed)}")
+    t = _Table(parent.ctx, data, key, allowed)
+    rows = t.raw("table", [])
+    tkey = t.path("table")
+    if not isinstance(rows, list):
+        raise parent.ctx.error(tkey, f"expected an array of [t, v] rows, {_got(rows)}")
+    if environment and len(rows) > MAX_TABLE_ROWS:
+        raise parent.ctx.error(tkey, f"at most {MAX_TABLE_ROWS} rows for the environment "
+                                     f"(the plant's limit), got {len(rows)}")
+    table = []
+    for i, row in enumerate(rows):
+        rkey = f"{tkey}[{i}]"
+        if not isinstance(row, list) or len(row) != 2:
+            raise parent.ctx.error(rkey, f"expected a row [t, v] of 2 numbers, got {_show(row)}")
+        tt, vv = (_check_number(parent.ctx, rkey, x, element=j) for j, x in enumerate(row))
+        if table and tt <= table[-1][0]:
+            raise parent.ctx.error(rkey, f"times must be strictly increasing, got t = "
+                                         f"{_show(tt)} after {_show(table[-1][0])}")
+        table.append((tt, vv))
+    return Profile(
+        table=tuple(table),
+        offset=t.number("offset", 0.0),
+        amplitude=t.number("amplitude", 0.0),
+        period=t.number("period", 1.0, gt=0.0),
+        phase=t.number("phase", 0.0),
+        start=t.number("start") if t.has("start") else -math.inf,
+    )
+
+
+def _run(t: _Table) -> RunConfig:
+    stop = t.number("stop_time", gt=0.0)
+    start = t.number("start_time", 0.0, lt=stop)
+    step = t.number("step", gt=0.0, le=stop)
+    n = (stop - start) / step
+    if round(n) < 1 or abs(n - round(n)) > 1e-9 * n:
+        raise t.error("step", f"must divide stop_time - start_time = {_show(stop - start)} "
+                              f"into a whole number of steps, got {_show(n)} steps")
+    return RunConfig(
+        stop_time=stop,
+        step=step,
+        start_time=start,
+        t_eval=t.number("t_eval", 0.15),
+        max_force=t.number("max_force", 1000.0, gt=0.0),
+        max_torque=t.number("max_torque", 100.0, gt=0.0),
+        max_position_error=t.number("max_position_error", 0.05, gt=0.0),
+    )
+
+
+def _plant(t: _Table) -> PlantConfig:
+    fmu = t.raw("fmu", None)
+    if fmu is not None:
+        if not isinstance(fmu, str) or not fmu:
+            raise t.error("fmu", f"expected a non-empty string (a path), {_got(fmu)}")
+        fmu = Path(fmu)
+        if fmu == DEFAULT_FMU:
+            fmu = None
+    raw = t.raw("parameters", {})
+    pkey = t.path("parameters")
+    if not isinstance(raw, dict):
+        raise t.ctx.error(pkey, f"expected a table, {_got(raw)}")
+    params: dict[str, float | int | bool] = {}
+    for name, v in raw.items():
+        key = f"{pkey}.{name}"
+        if not _PARAM_NAME.match(name):
+            raise t.ctx.error(key, "not an FMU parameter name (an identifier, optionally "
+                                   "with [index])")
+        if name.startswith(("xe_", "ke_")):
+            raise t.ctx.error(key, "the environment parameters are set from [environment], "
+                                   "not here")
+        if isinstance(v, float) and not math.isfinite(v):
+            raise t.ctx.error(key, f"must be finite, got {_show(v)}")
+        if not isinstance(v, (bool, int, float)):
+            raise t.ctx.error(key, f"expected a number or boolean, {_got(v)}")
+        params[name] = v
+    return PlantConfig(fmu=fmu, parameters=params)
+
+
+_CONTROLLER_KEYS = ("variant", "n_basis", "basis_period", "k_e_guess", "x_e_guess", "K", "K1",
+                    "K2", "K3", "B_d", "K_d", "M_d", "k_f", "dz", "free_space_root",
+                    "adaptation", "robust", "kinematics")
+_ADAPTATION_KEYS = ("Q1", "Q2", "Q3", "Q4", "Q6", "Q6v", "Q7v", "sigma")
+
+
+def _controller(t: _Table, plant: PlantConfig, plant_key: str) -> ControllerConfig:
+    variant = t.string("variant", choices=_VARIANTS)
+    n_basis = t.integer("n_basis", 11, lo=1, hi=101)
+    basis_period = t.number("basis_period", 2.0, gt=0.0)
+    k_e_guess = t.number("k_e_guess", gt=0.0)
+    x_e_guess = t.number("x_e_guess")
+    gains = {k: t.pair(k, ge=0.0) for k in ("K", "K1", "K2", "K3")}
+    B_d = t.pair("B_d", gt=0.0)
+    K_d = t.pair("K_d", gt=0.0)
+    M_d = t.pair("M_d", [1.0, 1.0], gt=0.0)
+    k_f = t.number("k_f", ge=0.0)
+    dz = t.pair("dz", gt=0.0)
+    root = t.string_pair("free_space_root", ["slow", "fast"], _ROOTS)
+
+    a = t.sub("adaptation", _ADAPTATION_KEYS, required=False)
+    adaptation = AdaptationConfig(**{k: a.number(k, 0.0, ge=0.0) for k in _ADAPTATION_KEYS})
+
+    r = t.sub("robust", ("delta", "function", "delta_ef"), required=False)
+    robust = RobustConfig(delta=r.number("delta", 0.0, ge=0.0),
+                          function=r.string("function", "continuous", _ROBUST_FUNCTIONS),
+                          delta_ef=r.number("delta_ef", 0.04, gt=0.0))
+
+    k = t.sub("kinematics", ("l1", "l2"), required=False)
+    lengths = []
+    for name, default in (("l1", DEFAULT_L1), ("l2", DEFAULT_L2)):
+        if not k.has(name) and name in plant.parameters:
+            default = _check_number(t.ctx, f"{plant_key}.parameters.{name}",
+                                    plant.parameters[name], gt=0.0)
+        lengths.append(k.number(name, default, gt=0.0))
+
+    return ControllerConfig(
+        variant=variant, k_e_guess=k_e_guess, x_e_guess=x_e_guess, **gains, B_d=B_d, K_d=K_d,
+        k_f=k_f, dz=dz, n_basis=n_basis, basis_period=basis_period, M_d=M_d,
+        free_space_root=root, adaptation=adaptation, robust=robust,
+        kinematics=Kinematics(*lengths))
+
+
+_TOP_KEYS = ("name", "description", "paper_claim", "expected_max_abs_ef", "expected_rms_ef",
+             "run", "plant", "environment", "references", "controller")
+
+
+def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
+    top = _Table(ctx, dict(data), "", _TOP_KEYS, extra=lambda k: bool(_EXPECTED_NAME.match(k)))
+    name = top.string("name")
+    if not _SCENARIO_NAME.match(name) or name in (".", ".."):
+        raise top.error("name", f"must be usable as a folder name (letters, digits, "
+                                f"'_', '-', '.', '+'), got {name!r}")
+    description = top.string("description", "")
+    paper_claim = top.string("paper_claim", "")
+    exp_max = top.number("expected_max_abs_ef", None, ge=0.0) if top.has(
+        "expected_max_abs_ef") else None
+    exp_rms = top.number("expected_rms_ef", None, ge=0.0) if top.has("expected_rms_ef") else None
+    expected = {k: top.number(k) for k in top.data
+                if _EXPECTED_NAME.match(k) and k not in _TOP_KEYS}
+
+    run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
+                                "max_torque", "max_position_error")))
+    plant = _plant(top.sub("plant", ("fmu", "parameters"), required=False))
+    env = top.sub("environment", ("x_e", "k_e"))
+    environment = EnvironmentConfig(x_e=_profile(env, "x_e", True),
+                                    k_e=_profile(env, "k_e", True))
+    ref = top.sub("references", ("x_d", "y_d", "f_d"))
+    references = ReferenceConfig(x_d=_profile(ref, "x_d", False),
+                                 y_d=_profile(ref, "y_d", False),
+                                 f_d=_profile(ref, "f_d", False))
+    controller = _controller(top.sub("controller", _CONTROLLER_KEYS), plant, "plant")
+    return Scenario(name=name, description=description, paper_claim=paper_claim,
+                    expected_max_abs_ef=exp_max, expected_rms_ef=exp_rms, expected=expected,
+                    run=run, plant=plant, environment=environment, references=references,
+                    controller=controller, source=source)
+
+
+# --------------------------------------------------------------------------- public API
+
+
+def _parse_override_value(text: str) -> Any:
+    try:
+        parsed = tomllib.loads(f"v = {text}")
+    except tomllib.TOMLDecodeError:
+        return text
+    return parsed["v"] if list(parsed) == ["v"] else text
+
+
+def apply_overrides(data: dict[str, Any], overrides: Iterable[str],
+                    file: str = "<scenario>") -> list[str]:
+    """Apply ``--set`` overrides to a raw scenario dict in place.
+
+    Parameters
+    ----------
+    data : dict
+        The raw TOML dict (modified in place; intermediate tables are created).
+    overrides : iterable of str
+        ``"dotted.key=value"``; the value is read as a TOML value, or taken as a plain
+        string when it is not valid TOML.
+    file : str
+        The file name for error messages.
+
+    Returns
+    -------
+    list of str
+        The dotted keys that were set.
+
+    Raises
+    ------
+    ScenarioError
+        A malformed override (no ``=`` or an empty key), or a path through a non-table.
+    """
+    keys = []
+    for item in overrides:
+        key, eq, text = item.partition("=")
+        key = key.strip()
+        parts = key.split(".")
+        if not eq or not key or not all(p.strip() for p in parts):
+            raise ScenarioError(file, "--set", f"expected dotted.key=value, got {item!r}")
+        parts = [p.strip() for p in parts]
+        node = data
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                where = ".".join(parts[: i + 1])
+                raise ScenarioError(file, where, f"is a {_type_name(nxt)}, not a table; cannot "
+                                                 f"set {'.'.join(parts)}", from_set=True)
+            node = nxt
+        node[parts[-1]] = _parse_override_value(text.strip())
+        keys.append(".".join(parts))
+    return keys
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str | Path | None = None,
+                       overrides: Iterable[str] = ()) -> Scenario:
+    """Validate a raw scenario dict (as `tomllib` gives it) into a `Scenario`.
+
+    Parameters
+    ----------
+    data : mapping
+        The raw dict; not modified.
+    source : str or Path, optional
+        The file name used in error messages and kept as ``Scenario.source``.
+    overrides : iterable of str
+        ``--set`` overrides, as in `load_scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        The first problem found, as one line naming the file and the dotted key.
+    """
+    file = str(source) if source is not None else "<scenario>"
+    data = copy.deepcopy(dict(data))
+    keys = apply_overrides(data, overrides, file)
+    return _build(data, _Ctx(file, keys), Path(source) if source is not None else None)
+
+
+def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
+    """Load and validate a scenario TOML file (docs/scenarios.md).
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file.
+    overrides : iterable of str
+        ``"dotted.key=value"`` strings from ``--set``, applied to the raw TOML before
+        validation (``controller.k_f=20``, ``run.step=1e-6``, ``plant.fmu=other.fmu``).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        A missing or unreadable file, a TOML syntax error, a malformed override, an
+        unknown key, a wrong type, a missing required key or a value out of range: the
+        first one found, as one line ``"<file>: <dotted.key>: <what is wrong>"``.
+    """
+    file = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ScenarioError(file, None, "no such file") from None
+    except OSError as exc:
+        raise ScenarioError(file, None, f"cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(file, None, f"invalid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(file, None, "invalid TOML: not UTF-8 text") from None
+    keys = apply_overrides(data, overrides, file)
+    return _build(data, _Ctx(file, keys), Path(path))
+
+
+def _profile_dict(p: Profile | Quintic) -> dict[str, Any]:
+    if isinstance(p, Quintic):
+        return {"kind": "quintic", "v0": p.v0, "v1": p.v1, "t0": p.t0, "t1": p.t1}
+    d: dict[str, Any] = {"kind": "profile", "table": [[t, v] for t, v in p.table],
+                         "offset": p.offset, "amplitude": p.amplitude, "period": p.period,
+                         "phase": p.phase}
+    if p.start != -math.inf:
+        d["start"] = p.start
+    return d
+
+
+def scenario_to_dict(s: Scenario) -> dict[str, Any]:
+    """A plain TOML-compatible dict of a scenario, in the file's layout, every default explicit.
+
+    ``scenario_from_dict(scenario_to_dict(s)) == s``; write it with `dumps_toml`.
+    """
+    d: dict[str, Any] = {"name": s.name, "description": s.description,
+                         "paper_claim": s.paper_claim}
+    if s.expected_max_abs_ef is not None:
+        d["expected_max_abs_ef"] = s.expected_max_abs_ef
+    if s.expected_rms_ef is not None:
+        d["expected_rms_ef"] = s.expected_rms_ef
+    d.update(s.expected)
+    r = s.run
+    d["run"] = {"stop_time": r.stop_time, "step": r.step, "start_time": r.start_time,
+                "t_eval": r.t_eval, "max_force": r.max_force, "max_torque": r.max_torque,
+                "max_position_error": r.max_position_error}
+    plant: dict[str, Any] = {}
+    if s.plant.fmu is not None:
+        plant["fmu"] = str(s.plant.fmu)
+    plant["parameters"] = dict(s.plant.parameters)
+    d["plant"] = plant
+    d["environment"] = {"x_e": _profile_dict(s.environment.x_e),
+                        "k_e": _profile_dict(s.environment.k_e)}
+    d["references"] = {"x_d": _profile_dict(s.references.x_d),
+                       "y_d": _profile_dict(s.references.y_d),
+                       "f_d": _profile_dict(s.references.f_d)}
+    c = s.controller
+    d["controller"] = {
+        "variant": c.variant, "n_basis": c.n_basis, "basis_period": c.basis_period,
+        "k_e_guess": c.k_e_guess, "x_e_guess": c.x_e_guess,
+        "K": list(c.K), "K1": list(c.K1), "K2": list(c.K2), "K3": list(c.K3),
+        "B_d": list(c.B_d), "K_d": list(c.K_d), "M_d": list(c.M_d), "k_f": c.k_f,
+        "dz": list(c.dz), "free_space_root": list(c.free_space_root),
+        "adaptation": {k: getattr(c.adaptation, k) for k in _ADAPTATION_KEYS},
+        "robust": {"delta": c.robust.delta, "function": c.robust.function,
+                   "delta_ef": c.robust.delta_ef},
+        "kinematics": {"l1": c.kinematics.l1, "l2": c.kinematics.l2},
+    }
+    return d
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
+
+
+def _toml_string(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch == '"':
+            out.append('\\"')
+        elif ch == "\\":
+            out.append("\\\\")
+        elif ch in "\b\t\n\f\r":
+            out.append({"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_key(k: str) -> str:
+    return k if _BARE_KEY.match(k) else _toml_string(k)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return _toml_string(v)
+    if isinstance(v, Path):
+        return _toml_string(str(v))
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def dumps_toml(d: Mapping[str, Any]) -> str:
+    """Write a plain dict as TOML: nested dicts as ``[a.b]`` tables, everything else inline.
+
+    Parameters
+    ----------
+    d : mapping
+        Values: bool, int, float (written with ``repr``), str, Path, lists/tuples of
+        those, and dicts (tables).
+
+    Returns
+    -------
+    str
+        TOML text that `tomllib` reads back to an equal dict.
+    """
+    lines: list[str] = []
+
+    def table(node: Mapping[str, Any], prefix: list[str]) -> None:
+        scalars = any(not isinstance(v, Mapping) for v in node.values())
+        subtables = any(isinstance(v, Mapping) for v in node.values())
+        if prefix and (scalars or not subtables):
+            if lines:
+                lines.append("")
+            lines.append("[" + ".".join(_toml_key(p) for p in prefix) + "]")
+        for k, v in node.items():
+            if not isinstance(v, Mapping):
+                lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+        for k, v in node.items():
+            if isinstance(v, Mapping):
+                table(v, prefix + [k])
+
+    table(d, [])
+    return "\n".join(lines) + "\n"
+
+
+def env_parameters(s: Scenario) -> dict[str, float | int]:
+    """The plant FMU parameters encoding the environment profiles.
+
+    Returns
+    -------
+    dict
+        ``xe_n`` (int), ``xe_t[i]``, ``xe_v[i]`` for i = 1..n, ``xe_offset``,
+        ``xe_amplitude``, ``xe_period``, ``xe_phase``, and the same with ``ke_``.
+    """
+    out: dict[str, float | int] = {}
+    for prefix, p in (("xe", s.environment.x_e), ("ke", s.environment.k_e)):
+        out[f"{prefix}_n"] = len(p.table)
+        for i, (t, v) in enumerate(p.table, start=1):
+            out[f"{prefix}_t[{i}]"] = t
+            out[f"{prefix}_v[{i}]"] = v
+        out[f"{prefix}_offset"] = p.offset
+        out[f"{prefix}_amplitude"] = p.amplitude
+        out[f"{prefix}_period"] = p.period
+        out[f"{prefix}_phase"] = p.phase
+    return out
