@@ -1,0 +1,490 @@
+"""Figures like the paper's (Figs. 2-13), headless.
+
+Every function builds a :class:`matplotlib.figure.Figure` with its own
+:class:`~matplotlib.backends.backend_agg.FigureCanvasAgg` (no pyplot state),
+so figures can be made in worker processes and without a display.
+
+Input is a run's ``columns``: a mapping name -> 1-D array, all of one length,
+in SI units (s, m, m/s, N, N/m, N m); see ``docs/architecture.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+__all__ = [
+    "force_figure",
+    "position_figure",
+    "overlay_figure",
+    "weights_figure",
+    "save",
+    "metrics_text",
+    "force_consistent_xd",
+    "DPI",
+    "FIGSIZE",
+]
+
+#: Resolution of saved PNG files [dots per inch].
+DPI = 120
+#: Default figure size [inch].
+FIGSIZE = (7.0, 5.0)
+
+# Consistent colours: measured signals solid, references dashed.
+_C_MEAS = "C0"  # f_e, x, y, e_f
+_C_REF = "k"  # f_d, y_d, free-space x_d
+_C_XE = "tab:blue"  # true wall location (the paper's blue line)
+_C_XE_GUESS = "tab:green"  # initial estimate x'_e (the paper's green line)
+_C_XD5 = "tab:red"  # force-consistent x_d of (5)
+_C_ERR = "tab:purple"  # y error
+_C_WINDOW = "0.88"  # evaluation-window shading
+_REF_STYLE = "--"
+# legend to the right of the axes (crowded position panels)
+_OUTSIDE_LEGEND = dict(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
+
+#: Axis labels of the signals ``overlay_figure`` knows about.
+_SIGNAL_LABELS = {
+    "e_f": "e_f = f_e - f_d [N]",
+    "f_e": "force [N]",
+    "f_d": "f_d [N]",
+    "e_y": "e_y = y - y_d [m]",
+    "x": "x [m]",
+    "y": "y [m]",
+    "w_norm": "||w|| [-]",
+    "omega_sum": "omega_sum [-]",
+    "tau1": "tau1 [N m]",
+    "tau2": "tau2 [N m]",
+}
+
+
+# --------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------
+
+
+def save(fig: Figure, path: str | Path) -> Path:
+    """Save a figure as a PNG at :data:`DPI` dots per inch.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; a canvas is attached if it has none.
+    path : str or pathlib.Path
+        Target file; missing parent directories are created.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=DPI, format="png")
+    return path
+
+
+def _new_figure(nrows: int, *, sharex: bool = True) -> tuple[Figure, list]:
+    fig = Figure(figsize=FIGSIZE, layout="tight")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _finish(fig: Figure, title: str, path: str | Path | None) -> Figure:
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def _col(columns: Mapping, name: str) -> np.ndarray:
+    try:
+        values = columns[name]
+    except KeyError:
+        raise KeyError(f"plot input lacks column {name!r}") from None
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1:
+        raise ValueError(f"column {name!r} must be 1-D, got shape {arr.shape}")
+    return arr
+
+
+def _cols(columns: Mapping, *names: str) -> list[np.ndarray]:
+    arrays = [_col(columns, n) for n in names]
+    n0 = arrays[0].size
+    for name, arr in zip(names, arrays):
+        if arr.size != n0:
+            raise ValueError(
+                f"column {name!r} has {arr.size} samples, {names[0]!r} has {n0}"
+            )
+    return arrays
+
+
+def _optional(columns: Mapping, name: str, n: int) -> np.ndarray | None:
+    """A column that may be absent or all-NaN: None in that case."""
+    if name not in columns:
+        return None
+    arr = _col(columns, name)
+    if arr.size != n:
+        raise ValueError(f"column {name!r} has {arr.size} samples, expected {n}")
+    if not np.any(np.isfinite(arr)):
+        return None
+    return arr
+
+
+def _window(t_eval, t: np.ndarray) -> tuple[float, float] | None:
+    """(t0, t1) of the evaluation window, or None.
+
+    ``t_eval`` is a start time (window to the end of the run) or a pair.
+    """
+    if t_eval is None:
+        return None
+    if np.ndim(t_eval) == 0:
+        t0 = float(t_eval)
+        t1 = float(np.nanmax(t)) if t.size and np.any(np.isfinite(t)) else t0
+    else:
+        t0, t1 = (float(v) for v in t_eval)
+    if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
+        raise ValueError(f"bad evaluation window {t_eval!r}")
+    return t0, t1
+
+
+def _window_text(t_eval) -> str:
+    if t_eval is None:
+        return ""
+    if np.ndim(t_eval) == 0:
+        return f"t >= {float(t_eval):g} s"
+    t0, t1 = (float(v) for v in t_eval)
+    return f"{t0:g} s <= t <= {t1:g} s"
+
+
+def _shade(ax, window: tuple[float, float] | None) -> None:
+    if window is not None:
+        ax.axvspan(*window, color=_C_WINDOW, zorder=0, label="evaluation window")
+
+
+def _robust_ylim(values: np.ndarray, mask: np.ndarray | None = None):
+    """y-limits fitting the finite ``values[mask]`` with a 10 % margin.
+
+    Falls back to all finite values if the mask selects none, and returns
+    None if there are no finite values at all.
+    """
+    finite = np.isfinite(values)
+    sel = finite & mask if mask is not None else finite
+    if not np.any(sel):
+        sel = finite
+    if not np.any(sel):
+        return None
+    lo = float(np.min(values[sel]))
+    hi = float(np.max(values[sel]))
+    span = hi - lo
+    pad = 0.1 * span if span > 0 else max(0.1 * abs(hi), 1e-3)
+    return lo - pad, hi + pad
+
+
+def _fmt(v: float) -> str:
+    v = float(v)
+    if not math.isfinite(v):
+        return str(v)
+    return f"{v:.3f}" if (abs(v) >= 0.01 or v == 0.0) else f"{v:.3g}"
+
+
+def metrics_text(metrics: Mapping, t_eval=None) -> str:
+    """The force-error summary line, e.g.
+    ``"max |e_f| = 0.092 N, RMS = 0.059 N (t >= 0.15 s)"``."""
+    text = (
+        f"max |e_f| = {_fmt(metrics['max_abs_ef'])} N, "
+        f"RMS = {_fmt(metrics['rms_ef'])} N"
+    )
+    if t_eval is None:
+        t_eval = metrics.get("t_eval")
+    window = _window_text(t_eval)
+    return f"{text} ({window})" if window else text
+
+
+def _runs(runs) -> list[tuple[str, Mapping]]:
+    if isinstance(runs, Mapping):
+        raise TypeError("runs must be a list of (label, columns) pairs")
+    out = []
+    for item in runs:
+        label, columns = item
+        out.append((str(label), columns))
+    if not out:
+        raise ValueError("no runs to plot")
+    return out
+
+
+# --------------------------------------------------------------------------
+# figures
+# --------------------------------------------------------------------------
+
+
+def force_figure(
+    columns: Mapping,
+    *,
+    title: str = "",
+    t_eval=None,
+    metrics: Mapping | None = None,
+    path: str | Path | None = None,
+) -> Figure:
+    """Force tracking, like the paper's Figs. 2, 5, 8, 10, 12, 13.
+
+    Top panel: ``f_e`` (solid) and ``f_d`` (dashed) vs time. Bottom panel:
+    ``e_f = f_e - f_d`` with the evaluation window shaded and the y-limits
+    zoomed onto the finite errors inside it.
+
+    Parameters
+    ----------
+    columns : mapping of str to 1-D array
+        Needs ``time``, ``f_e``, ``f_d``, ``e_f``.
+    title : str
+        Figure title.
+    t_eval : float or (float, float), optional
+        Evaluation window: start time (to the end of the run) or (t0, t1) [s].
+    metrics : mapping, optional
+        With ``max_abs_ef`` and ``rms_ef`` [N]: shown as a text box on the
+        error panel (window from ``t_eval``, else ``metrics['t_eval']``).
+    path : str or pathlib.Path, optional
+        If given, save the figure there as PNG.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: force, force error.
+    """
+    t, f_e, f_d, e_f = _cols(columns, "time", "f_e", "f_d", "e_f")
+    window = _window(t_eval, t)
+    fig, (ax_f, ax_e) = _new_figure(2)
+
+    ax_f.plot(t, f_e, color=_C_MEAS, label="f_e")
+    ax_f.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d")
+    ax_f.set_ylabel("force [N]")
+    ax_f.legend(loc="best")
+    ax_f.grid(True)
+
+    _shade(ax_e, window)
+    ax_e.axhline(0.0, color="0.5", linewidth=0.8)
+    ax_e.plot(t, e_f, color=_C_MEAS, label="e_f = f_e - f_d")
+    ax_e.set_xlabel("time [s]")
+    ax_e.set_ylabel("e_f [N]")
+    ax_e.grid(True)
+    mask = None if window is None else (t >= window[0]) & (t <= window[1])
+    ylim = _robust_ylim(e_f, mask)
+    if ylim is not None:
+        ax_e.set_ylim(*ylim)
+    ax_e.legend(loc="upper right")
+    if metrics is not None:
+        ax_e.text(
+            0.02,
+            0.95,
+            metrics_text(metrics, t_eval),
+            transform=ax_e.transAxes,
+            va="top",
+            ha="left",
+            bbox=dict(boxstyle="round", facecolor="white", alpha=0.85),
+        )
+    if t.size and np.any(np.isfinite(t)):
+        ax_e.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
+    return _finish(fig, title, path)
+
+
+def force_consistent_xd(columns: Mapping) -> np.ndarray | None:
+    """The paper's (5), ``x_d = x_e + f_d/k_e``, during contact, NaN elsewhere.
+
+    Returns None when the run has no (finite) ``x_e`` or ``k_e``.
+    """
+    t, f_d, contact = _cols(columns, "time", "f_d", "contact")
+    x_e = _optional(columns, "x_e", t.size)
+    k_e = _optional(columns, "k_e", t.size)
+    if x_e is None or k_e is None:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xd5 = x_e + f_d / k_e
+    in_contact = np.nan_to_num(contact, nan=0.0) > 0.5
+    xd5 = np.where(in_contact & np.isfinite(xd5), xd5, np.nan)
+    return xd5
+
+
+def position_figure(
+    columns: Mapping,
+    *,
+    title: str = "",
+    x_e_guess: float | None = None,
+    path: str | Path | None = None,
+) -> Figure:
+    """Position response, like the paper's Figs. 3, 6, 9, 11.
+
+    Three panels sharing the time axis:
+
+    1. x direction: ``x`` (solid), the true ``x_e``, the guess ``x'_e``
+       (horizontal line), the free-space reference ``x_d`` (dashed) and the
+       force-consistent ``x_d = x_e + f_d/k_e`` of (5) during contact only;
+    2. y direction: ``y`` (solid) and ``y_d`` (dashed);
+    3. the y error ``e_y`` in millimetres.
+
+    Curves needing ``x_e``/``k_e`` are left out when those are all NaN.
+
+    Parameters
+    ----------
+    columns : mapping of str to 1-D array
+        Needs ``time, x, y, x_d, y_d, e_y, f_d, contact``; ``x_e``, ``k_e``
+        optional.
+    title : str
+        Figure title.
+    x_e_guess : float, optional
+        The controller's initial wall estimate x'_e [m].
+    path : str or pathlib.Path, optional
+        If given, save the figure there as PNG.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes: x, y, y error [mm].
+    """
+    t, x, y, x_d, y_d, e_y = _cols(columns, "time", "x", "y", "x_d", "y_d", "e_y")
+    x_e = _optional(columns, "x_e", t.size)
+    xd5 = force_consistent_xd(columns)
+    fig, (ax_x, ax_y, ax_ey) = _new_figure(3)
+
+    ax_x.plot(t, x, color=_C_MEAS, label="x")
+    if x_e is not None:
+        ax_x.plot(t, x_e, color=_C_XE, linewidth=2.0, alpha=0.6, label="x_e (true)")
+    if x_e_guess is not None:
+        ax_x.axhline(
+            float(x_e_guess), color=_C_XE_GUESS, linestyle="-", label="x'_e (guess)"
+        )
+    ax_x.plot(t, x_d, _REF_STYLE, color=_C_REF, label="x_d (free space)")
+    if xd5 is not None:
+        ax_x.plot(t, xd5, ":", color=_C_XD5, linewidth=2.0, label="x_d (5) = x_e + f_d/k_e")
+    ax_x.set_ylabel("x [m]")
+    ax_x.legend(**_OUTSIDE_LEGEND)
+    ax_x.grid(True)
+
+    ax_y.plot(t, y, color=_C_MEAS, label="y")
+    ax_y.plot(t, y_d, _REF_STYLE, color=_C_REF, label="y_d")
+    ax_y.set_ylabel("y [m]")
+    ax_y.legend(**_OUTSIDE_LEGEND)
+    ax_y.grid(True)
+
+    ax_ey.plot(t, 1e3 * e_y, color=_C_ERR, label="e_y = y - y_d")
+    ax_ey.set_ylabel("e_y [mm]")
+    ax_ey.set_xlabel("time [s]")
+    ax_ey.legend(**_OUTSIDE_LEGEND)
+    ax_ey.grid(True)
+    ylim = _robust_ylim(1e3 * e_y)
+    if ylim is not None:
+        ax_ey.set_ylim(*ylim)
+    if t.size and np.any(np.isfinite(t)):
+        ax_ey.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
+    return _finish(fig, title, path)
+
+
+def overlay_figure(
+    runs: Sequence[tuple[str, Mapping]],
+    *,
+    signal: str = "e_f",
+    title: str = "",
+    path: str | Path | None = None,
+    t_eval=None,
+) -> Figure:
+    """One signal of several runs on one axis, like the paper's Figs. 4 and 7.
+
+    Parameters
+    ----------
+    runs : sequence of (str, mapping)
+        ``(label, columns)`` per run; one line per run, labelled ``label``.
+    signal : str
+        Column to plot (``"e_f"``, ``"f_e"``, ...). For ``"f_e"`` the first
+        run's ``f_d`` is drawn once, dashed, labelled ``"f_d"``.
+    title : str
+        Figure title.
+    path : str or pathlib.Path, optional
+        If given, save the figure there as PNG.
+    t_eval : float or (float, float), optional
+        Evaluation window to shade; for ``signal="e_f"`` the y-limits are
+        zoomed onto it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axis.
+    """
+    runs = _runs(runs)
+    fig, (ax,) = _new_figure(1)
+    t_all = []
+    y_all = []
+    for i, (label, columns) in enumerate(runs):
+        t, v = _cols(columns, "time", signal)
+        ax.plot(t, v, color=f"C{i % 10}", label=label)
+        t_all.append(t)
+        y_all.append(v)
+    if signal == "f_e":
+        t, f_d = _cols(runs[0][1], "time", "f_d")
+        ax.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d")
+    t_cat = np.concatenate(t_all)
+    window = _window(t_eval, t_cat)
+    _shade(ax, window)
+    if signal == "e_f":
+        ax.axhline(0.0, color="0.5", linewidth=0.8)
+        if window is not None:
+            y_cat = np.concatenate(y_all)
+            mask = (t_cat >= window[0]) & (t_cat <= window[1])
+            ylim = _robust_ylim(y_cat, mask)
+            if ylim is not None:
+                ax.set_ylim(*ylim)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(_SIGNAL_LABELS.get(signal, signal))
+    ax.legend(loc="best", fontsize="small")
+    ax.grid(True)
+    if t_cat.size and np.any(np.isfinite(t_cat)):
+        ax.set_xlim(float(np.nanmin(t_cat)), float(np.nanmax(t_cat)))
+    return _finish(fig, title, path)
+
+
+def weights_figure(
+    runs: Sequence[tuple[str, Mapping]],
+    *,
+    title: str = "",
+    path: str | Path | None = None,
+    logy: bool = False,
+) -> Figure:
+    """Norm of the adaptive weights vs time for one or more runs.
+
+    Shows e.g. bounded (sigma-modification) against drifting weights.
+
+    Parameters
+    ----------
+    runs : sequence of (str, mapping)
+        ``(label, columns)`` per run; each needs ``time`` and ``w_norm``.
+    title : str
+        Figure title.
+    path : str or pathlib.Path, optional
+        If given, save the figure there as PNG.
+    logy : bool
+        Logarithmic y axis (non-positive values are not shown).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axis.
+    """
+    runs = _runs(runs)
+    fig, (ax,) = _new_figure(1)
+    for i, (label, columns) in enumerate(runs):
+        t, w = _cols(columns, "time", "w_norm")
+        ax.plot(t, w, color=f"C{i % 10}", label=label)
+    if logy:
+        ax.set_yscale("log", nonpositive="mask")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("||w|| (all adaptive weights) [-]")
+    ax.legend(loc="best", fontsize="small")
+    ax.grid(True, which="both" if logy else "major")
+    return _finish(fig, title, path)
