@@ -100,6 +100,9 @@ class RunConfig:
         Metrics are taken over ``t >= t_eval`` [s].
     max_force, max_torque, max_position_error : float
         ``|f_e|`` [N], ``|tau|`` [N.m], ``|X - X_d|`` [m] above which a run is unstable.
+    output_every : int
+        ``result.csv`` keeps every ``output_every``-th sample (and the last); metrics
+        always use every sample. For fine-step runs (1 us: 600,000 samples).
     """
 
     stop_time: float
@@ -109,6 +112,7 @@ class RunConfig:
     max_force: float = 1000.0
     max_torque: float = 100.0
     max_position_error: float = 0.05
+    output_every: int = 1
 
     @property
     def n_steps(self) -> int:
@@ -493,6 +497,7 @@ def _run(t: _Table) -> RunConfig:
         max_force=t.number("max_force", 1000.0, gt=0.0),
         max_torque=t.number("max_torque", 100.0, gt=0.0),
         max_position_error=t.number("max_position_error", 0.05, gt=0.0),
+        output_every=t.integer("output_every", 1, lo=1),
     )
 
 
@@ -587,7 +592,7 @@ def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
                 if _EXPECTED_NAME.match(k) and k not in _TOP_KEYS}
 
     run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
-                                "max_torque", "max_position_error")))
+                                "max_torque", "max_position_error", "output_every")))
     plant = _plant(top.sub("plant", ("fmu", "parameters"), required=False))
     env = top.sub("environment", ("x_e", "k_e"))
     environment = EnvironmentConfig(x_e=_profile(env, "x_e", True),
@@ -747,7 +752,7 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
     r = s.run
     d["run"] = {"stop_time": r.stop_time, "step": r.step, "start_time": r.start_time,
                 "t_eval": r.t_eval, "max_force": r.max_force, "max_torque": r.max_torque,
-                "max_position_error": r.max_position_error}
+                "max_position_error": r.max_position_error, "output_every": r.output_every}
     plant: dict[str, Any] = {}
     if s.plant.fmu is not None:
         plant["fmu"] = str(s.plant.fmu)

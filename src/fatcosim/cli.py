@@ -1,0 +1,166 @@
+"""The ``fatcosim`` command line: build the plant FMU, run scenarios."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
+
+_EPILOG = """\
+exit status: 0 success; 1 a run diverged, tripped a limit or failed (results up to
+then are kept); 2 bad input (scenario file, --set, FMU path); 3 the FMU build failed.
+docs: README.md, docs/scenarios.md (scenario format), docs/plant.md (the plant FMU)."""
+
+
+class ProgressPrinter:
+    """Progress of one run on stderr: a live line on a terminal, a line every 25 % otherwise."""
+
+    def __init__(self, name: str, stream=None) -> None:
+        self.name, self.stream = name, stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.t0 = time.perf_counter()
+        self._last_quarter = -1
+
+    def __call__(self, n: int, total: int) -> None:
+        frac = n / total if total else 1.0
+        elapsed = time.perf_counter() - self.t0
+        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+        text = f"[{self.name}] {100 * frac:5.1f}%  step {n}/{total}  {elapsed:6.1f} s elapsed, ~{eta:5.1f} s left"
+        if self.tty:
+            self.stream.write("\r" + text + ("\n" if n >= total else ""))
+            self.stream.flush()
+        elif int(4 * frac) > self._last_quarter:
+            self._last_quarter = int(4 * frac)
+            self.stream.write(text + "\n")
+
+
+def _fmt(v, unit: str = "", scale: float = 1.0, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    return f"{v * scale:.{digits}f}{unit}"
+
+
+def summary_lines(metrics: dict, folder: Path | None = None) -> list[str]:
+    """The summary table printed after a run."""
+    m = metrics
+    rows = [("scenario", m["scenario"]),
+            ("stable", "yes" if m["stable"] else f"NO at t = {m['t_fail']:.6g} s: {m['reason']}"),
+            ("t_contact", _fmt(m["t_contact"], " s", digits=3))]
+    exp_max, exp_rms = m.get("expected_max_abs_ef"), m.get("expected_rms_ef")
+    max_ef, rms_ef = m["max_abs_ef"], m["rms_ef"]
+    cmp_max = f"  (expected {exp_max:g} N, diff {max_ef - exp_max:+.4f})" if exp_max is not None and max_ef is not None else ""
+    cmp_rms = f"  (expected {exp_rms:g} N, diff {rms_ef - exp_rms:+.4f})" if exp_rms is not None and rms_ef is not None else ""
+    rows += [(f"max |e_f|, t >= {m['t_eval']:g} s", _fmt(max_ef, " N") + cmp_max),
+             (f"RMS e_f, t >= {m['t_eval']:g} s", _fmt(rms_ef, " N") + cmp_rms),
+             ("max |e_f|, whole contact", _fmt(m["max_abs_ef_contact"], " N")),
+             ("max |y - y_d|", _fmt(m["max_abs_ey"], " mm", 1e3, 3)),
+             ("steps", f"{m['steps']} of {m['planned_steps']} at h = {m['step']:g} s"),
+             ("wall time", f"{m['wall_s']:.2f} s ({m['us_per_step']:.1f} us per step)")]
+    if folder is not None:
+        rows.append(("results", str(folder)))
+    width = max(len(k) for k, _ in rows)
+    return [f"  {k:<{width}}  {v}" for k, v in rows]
+
+
+def _cmd_build(args) -> int:
+    from .build import BuildError, build_fmu
+    try:
+        path = build_fmu(args.output, force=True)
+    except BuildError as exc:
+        print(f"fatcosim build: {exc}", file=sys.stderr)
+        return EXIT_BUILD
+    print(f"built {path}")
+    return EXIT_OK
+
+
+def _cmd_run(args) -> int:
+    from .build import BuildError
+    from .master import run_scenario
+    from .plant import PlantError
+    from .results import save_run
+    from .scenario import ScenarioError, load_scenario
+
+    status = EXIT_OK
+    for file in args.scenario:
+        try:
+            scenario = load_scenario(file, args.set or ())
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_INPUT
+        progress = None if args.quiet else ProgressPrinter(scenario.name)
+        try:
+            result = run_scenario(scenario, progress=progress)
+        except PlantError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_INPUT
+        except BuildError as exc:
+            print(f"error: building the plant FMU failed: {exc}", file=sys.stderr)
+            return EXIT_BUILD
+        folder = save_run(result, scenario, args.out, plots=not args.no_plots)
+        print("\n".join(summary_lines(result.metrics, folder)))
+        if not result.stable:
+            status = EXIT_FAILED
+    return status
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fatcosim",
+        description="FAT adaptive force-tracking impedance control (Azlan, Yamaura, Suwarno) "
+                    "as an FMI co-simulation: a Python controller master stepping a finger plant FMU.",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"fatcosim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    b = sub.add_parser("build", help="compile plant_src/ into the plant FMU",
+                       description="Compile the C plant in plant_src/ with the system C compiler and the FMI "
+                                   "headers shipped with fmpy into an FMI 2.0 co-simulation FMU "
+                                   "(binaries/linux64 and sources/ inside). `fatcosim run` does this by itself "
+                                   "when the default FMU is missing or older than plant_src/.",
+                       epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    b.add_argument("-o", "--output", type=Path, default=None, metavar="FMU",
+                   help="where to write the FMU (default: fmus/FingerPlant.fmu)")
+    b.set_defaults(func=_cmd_build)
+
+    r = sub.add_parser("run", help="run scenario files and write results and plots",
+                       description="Run one or more scenario files (TOML, see docs/scenarios.md). For each, "
+                                   "writes OUT/<name>/: result.csv (every sample, time first), metrics.json "
+                                   "(max and RMS force error over the contact phase from run.t_eval, y error, "
+                                   "contact time, stability), scenario.toml (as run), force.png and "
+                                   "position.png (like the paper's Figs. 2-3), plant.log if the FMU logged. "
+                                   "Prints progress and a summary table.",
+                       epilog="examples:\n"
+                              "  fatcosim run scenarios/paper/4.1_ke40k.toml\n"
+                              "  fatcosim run scenarios/paper/4.1_ke40k.toml --set controller.k_f=20 --out /tmp/r\n"
+                              "  fatcosim run my.toml --set plant.fmu=other.fmu --set run.step=5e-4\n\n" + _EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
+    r.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                   help="output root (default: results/)")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario key by its dotted name, e.g. controller.k_f=20 "
+                        "(value read as TOML; repeatable; applies to every scenario given)")
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    r.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_INPUT
+    return args.func(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""Run results: recorded columns, metrics, and the files of a result folder."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["COLUMNS", "RunResult", "compute_metrics", "write_csv", "read_csv", "write_metrics"]
+
+#: Recorded columns, in file order (time first). Units: s, rad, rad/s, m, m/s, N, N/m, N m.
+COLUMNS = (
+    "time", "q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e", "x_e", "k_e",
+    "x_d", "y_d", "f_d", "e_f", "e_y", "xr_dot", "yr_dot", "z_x", "z_y", "omega_sum", "w_norm",
+    "tau1", "tau2", "contact",
+)
+
+
+@dataclass
+class RunResult:
+    """Everything one run produced.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name.
+    columns : dict of str to ndarray
+        Recorded signals (:data:`COLUMNS`), one sample per communication point
+        actually reached (fewer than planned when the run stopped early).
+    metrics : dict
+        See :func:`compute_metrics`, plus ``stable``, ``reason``, ``t_fail``,
+        ``steps``, ``wall_s``.
+    log : list of (status, category, message)
+        Messages the plant FMU logged.
+    """
+
+    name: str
+    columns: dict[str, np.ndarray]
+    metrics: dict
+    log: list = field(default_factory=list)
+
+    @property
+    def stable(self) -> bool:
+        return bool(self.metrics.get("stable"))
+
+
+def _finite_max_abs(a: np.ndarray) -> float | None:
+    a = a[np.isfinite(a)]
+    return float(np.max(np.abs(a))) if a.size else None
+
+
+def compute_metrics(columns: dict[str, np.ndarray], t_eval: float) -> dict:
+    """Force and position tracking figures of one run.
+
+    Returns
+    -------
+    dict
+        ``max_abs_ef``, ``rms_ef``: over contact samples with t >= t_eval;
+        ``max_abs_ef_contact``: over all contact samples; ``max_abs_ey``,
+        ``rms_ey``: |y - y_d| over the whole run; ``t_contact``: first contact
+        sample (None without contact); ``t_max_abs_ef``: when the max occurred;
+        ``n_eval``: number of samples in the evaluation window.
+        Figures over an empty window are None.
+    """
+    t = columns["time"]
+    contact = columns["contact"] > 0.5
+    e_f = columns["e_f"]
+    # half a nanosecond of slack: t comes from a counted grid t0 + n h
+    window = contact & (t >= t_eval - 5e-10)
+    m: dict = {"t_eval": float(t_eval), "n_eval": int(window.sum())}
+    if window.any():
+        ew = e_f[window]
+        i = int(np.argmax(np.abs(ew)))
+        m["max_abs_ef"] = float(abs(ew[i]))
+        m["t_max_abs_ef"] = float(t[window][i])
+        m["rms_ef"] = float(math.sqrt(np.mean(ew * ew)))
+    else:
+        m["max_abs_ef"] = m["t_max_abs_ef"] = m["rms_ef"] = None
+    m["max_abs_ef_contact"] = _finite_max_abs(e_f[contact]) if contact.any() else None
+    m["t_contact"] = float(t[contact][0]) if contact.any() else None
+    e_y = columns["e_y"]
+    m["max_abs_ey"] = _finite_max_abs(e_y)
+    fin = e_y[np.isfinite(e_y)]
+    m["rms_ey"] = float(math.sqrt(np.mean(fin * fin))) if fin.size else None
+    return m
+
+
+def write_csv(path: str | Path, columns: dict[str, np.ndarray], *, every: int = 1,
+              quoted: bool = False) -> None:
+    """Write columns as CSV, time first; every ``every``-th row (the last row always kept).
+
+    ``quoted=True`` quotes the header names (the FMI cross-check form).
+    """
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    if every > 1 and len(data):
+        idx = np.arange(0, len(data), every)
+        if idx[-1] != len(data) - 1:
+            idx = np.append(idx, len(data) - 1)
+        data = data[idx]
+    header = ",".join(f'"{n}"' if quoted else n for n in names)
+    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.12g")
+
+
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv` (or any CSV with a header row) into columns."""
+    with open(path) as f:
+        header = f.readline().strip()
+    names = [n.strip().strip('"') for n in header.split(",")]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        return {n: np.zeros(0) for n in names}
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _jsonable(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, (np.floating, np.integer)):
+        return _jsonable(v.item())
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+def write_metrics(path: str | Path, metrics: dict) -> None:
+    """Write metrics as JSON (non-finite numbers as null)."""
+    Path(path).write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+
+
+def save_run(result: RunResult, scenario, out_root: str | Path, *, plots: bool = True) -> Path:
+    """Write a run's folder ``out_root/<name>/``: result.csv, metrics.json, scenario.toml, plots.
+
+    The folder is written whatever the run's outcome, so a diverged run keeps
+    its samples up to the failure. Returns the folder.
+    """
+    from .scenario import dumps_toml, scenario_to_dict
+
+    folder = Path(out_root) / result.name
+    folder.mkdir(parents=True, exist_ok=True)
+    write_csv(folder / "result.csv", result.columns, every=scenario.run.output_every)
+    write_metrics(folder / "metrics.json", result.metrics)
+    (folder / "scenario.toml").write_text(
+        "# The scenario as run (file plus --set overrides), written by fatcosim.\n"
+        + dumps_toml(scenario_to_dict(scenario)))
+    if result.log:
+        (folder / "plant.log").write_text("".join(f"[{s}] {c}: {m}\n" for s, c, m in result.log))
+    if plots and len(result.columns["time"]):
+        from .plots import force_figure, position_figure
+
+        title = f"{result.name}" + ("" if result.stable else f" (stopped: {result.metrics['reason']})")
+        force_figure(result.columns, title=title, t_eval=scenario.run.t_eval, metrics=result.metrics,
+                     path=folder / "force.png")
+        position_figure(result.columns, title=title, x_e_guess=scenario.controller.x_e_guess,
+                        path=folder / "position.png")
+    return folder
