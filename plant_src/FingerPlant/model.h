@@ -1,0 +1,46 @@
+#ifndef FINGERPLANT_MODEL_H
+#define FINGERPLANT_MODEL_H
+
+/* The model's interface to the FMI glue. No fmi2 types here: errors come
+   back as a status and a message written into err[0..errlen). */
+
+#include <stddef.h>
+#include "config.h"
+
+typedef enum { MODEL_OK = 0, MODEL_ERROR = 1 } ModelStatus;
+
+typedef enum { VAR_UNKNOWN, VAR_INPUT, VAR_OUTPUT, VAR_PARAMETER } VarKind;
+typedef enum { TYPE_REAL, TYPE_INTEGER, TYPE_BOOLEAN, TYPE_STRING } VarType;
+
+void model_defaults(ModelData *m);
+
+/* Name of a value reference ("xe_t[3]"), "?" if unknown; buf of >= 32 chars. */
+const char *model_var_name(unsigned vr, char *buf, size_t len);
+
+/* Checks that vr names a variable of this type (for getters and setters). */
+ModelStatus model_check_vr(unsigned vr, VarType type, char *err, size_t errlen);
+/* Checks whether value may be written to vr; parameters_writable is true
+   after instantiation and in initialization mode. */
+ModelStatus model_check_set(unsigned vr, VarType type, double value,
+                            int parameters_writable, char *err, size_t errlen);
+/* Assignments of values that passed model_check_set. */
+void model_set_real(ModelData *m, unsigned vr, double value);
+void model_set_integer(ModelData *m, unsigned vr, int value);
+void model_set_boolean(ModelData *m, unsigned vr, int value);
+/* Getters; the caller has checked vr with model_check_vr. */
+double model_get_real(const ModelData *m, unsigned vr);
+int model_get_integer(const ModelData *m, unsigned vr);
+int model_get_boolean(const ModelData *m, unsigned vr);
+
+/* Parameter checks done when leaving initialization mode. */
+ModelStatus model_check_parameters(const ModelData *m, char *err, size_t errlen);
+/* Initial state from x0, y0 (inverse kinematics) or q1_0, q2_0, at rest. */
+ModelStatus model_start(ModelData *m, char *err, size_t errlen);
+/* Outputs at m->time from the state. */
+void model_outputs(ModelData *m);
+/* Advance from m->time by h > 0 with the inputs held: RK4 substeps of h_int
+   and one shorter last substep. The state is left alone and MODEL_ERROR
+   returned if it would become non-finite. m->time is not touched. */
+ModelStatus model_advance(ModelData *m, double h, char *err, size_t errlen);
+
+#endif
