@@ -1,0 +1,462 @@
+/* C-level harness for the FingerPlant FMU binary: loads the shared library
+   with dlopen and calls every exported FMI 2.0 function, on the success and
+   the error paths, with two instances.
+
+     fmi_harness FingerPlant.so check       exit status 0 if every check passes
+     fmi_harness FingerPlant.so bench N     N doStep calls at 1 ms, prints us/step
+
+   Run under valgrind by tests/test_plant_valgrind.py. */
+
+#define _POSIX_C_SOURCE 200809L
+
+#include <dlfcn.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+#include "config.h"
+
+#define FUNCS(X)                                                                                   \
+    X(GetTypesPlatform) X(GetVersion) X(SetDebugLogging) X(Instantiate) X(FreeInstance)            \
+    X(SetupExperiment) X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate) X(Reset)  \
+    X(GetReal) X(GetInteger) X(GetBoolean) X(GetString) X(SetReal) X(SetInteger) X(SetBoolean)     \
+    X(SetString) X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize)           \
+    X(SerializeFMUstate) X(DeSerializeFMUstate) X(GetDirectionalDerivative)                        \
+    X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep) X(GetStatus)    \
+    X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus) X(GetStringStatus)
+
+#define DECLARE(name) fmi2##name##TYPE *name;
+static struct { FUNCS(DECLARE) } F;
+
+static int checks, failures, n_messages;
+static char last_msg[1024];
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...) {
+    va_list args;
+    (void)env, (void)name, (void)status, (void)category;
+    va_start(args, message);
+    vsnprintf(last_msg, sizeof(last_msg), message, args);
+    va_end(args);
+    n_messages++;
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+#define CHECK(cond, what)                                                                          \
+    do {                                                                                           \
+        checks++;                                                                                  \
+        if (!(cond)) {                                                                             \
+            failures++;                                                                            \
+            fprintf(stderr, "FAIL line %d: %s (last message: %s)\n", __LINE__, what, last_msg);    \
+        }                                                                                          \
+    } while (0)
+
+static void check_message(int line, const char *call, const char *substr) {
+    checks++;
+    if (!strstr(last_msg, substr)) {
+        failures++;
+        fprintf(stderr, "FAIL line %d: %s should log \"%s\" (last message: %s)\n", line, call,
+                substr, last_msg);
+    }
+}
+
+#define EXPECT_OK(call) CHECK((call) == fmi2OK, #call)
+
+/* The call returns status S and logs a message containing substr. */
+#define EXPECT_STATUS_MSG(S, call, substr)                                                         \
+    do {                                                                                           \
+        fmi2Status status_;                                                                        \
+        last_msg[0] = '\0';                                                                        \
+        status_ = (call);                                                                          \
+        CHECK(status_ == (S), #call " status");                                                    \
+        check_message(__LINE__, #call, substr);                                                    \
+    } while (0)
+
+#define EXPECT_ERROR(call, substr) EXPECT_STATUS_MSG(fmi2Error, call, substr)
+
+#define N_OUT 11
+static const fmi2ValueReference out_vr[N_OUT] = {vr_q1, vr_q2, vr_dq1, vr_dq2, vr_x, vr_y,
+                                                 vr_vx, vr_vy, vr_f_e, vr_x_e, vr_k_e};
+static const fmi2ValueReference tau_vr[2] = {vr_tau1, vr_tau2};
+
+static fmi2Component instantiate(const char *name) {
+    return F.Instantiate(name, fmi2CoSimulation, MODEL_GUID, NULL, &callbacks, fmi2False,
+                         fmi2False);
+}
+
+/* Instantiated and initialized, the wall close enough for contact. */
+static fmi2Component ready(const char *name, double xe_offset) {
+    const fmi2ValueReference vr[2] = {vr_xe_offset, vr_d_e};
+    const fmi2Real v[2] = {xe_offset, 5.0};
+    fmi2Component c = instantiate(name);
+    CHECK(c != NULL, "instantiate");
+    if (!c) return NULL;
+    EXPECT_OK(F.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    EXPECT_OK(F.EnterInitializationMode(c));
+    EXPECT_OK(F.SetReal(c, vr, 2, v));
+    EXPECT_OK(F.ExitInitializationMode(c));
+    return c;
+}
+
+/* One step of a made-up torque law that pushes into the wall. */
+static void step(fmi2Component c, double t, double out[N_OUT]) {
+    fmi2Real tau[2];
+    tau[0] = 0.02 + 0.01 * sin(40.0 * t);
+    tau[1] = 0.01;
+    EXPECT_OK(F.SetReal(c, tau_vr, 2, tau));
+    EXPECT_OK(F.DoStep(c, t, 1e-3, fmi2True));
+    EXPECT_OK(F.GetReal(c, out_vr, N_OUT, out));
+}
+
+static void check_instantiate(void) {
+    fmi2CallbackFunctions no_alloc = callbacks;
+    no_alloc.allocateMemory = NULL;
+    CHECK(strcmp(F.GetTypesPlatform(), "default") == 0, "fmi2GetTypesPlatform");
+    CHECK(strcmp(F.GetVersion(), "2.0") == 0, "fmi2GetVersion");
+    CHECK(F.Instantiate("a", fmi2CoSimulation, MODEL_GUID, NULL, NULL, 0, 0) == NULL,
+          "instantiate without callbacks");
+    last_msg[0] = '\0';
+    CHECK(F.Instantiate("a", fmi2CoSimulation, MODEL_GUID, NULL, &no_alloc, 0, 0) == NULL,
+          "instantiate without allocateMemory");
+    CHECK(strstr(last_msg, "allocateMemory") != NULL, "message: allocateMemory");
+    CHECK(F.Instantiate("a", fmi2CoSimulation, "{wrong}", NULL, &callbacks, 0, 0) == NULL,
+          "instantiate with a wrong GUID");
+    CHECK(strstr(last_msg, "Wrong GUID") != NULL, "message: wrong GUID");
+    CHECK(F.Instantiate("a", fmi2ModelExchange, MODEL_GUID, NULL, &callbacks, 0, 0) == NULL,
+          "instantiate for model exchange");
+    CHECK(strstr(last_msg, "co-simulation only") != NULL, "message: co-simulation only");
+    CHECK(F.Instantiate(NULL, fmi2CoSimulation, MODEL_GUID, NULL, &callbacks, 0, 0) == NULL,
+          "instantiate without a name");
+    CHECK(strstr(last_msg, "instanceName") != NULL, "message: instanceName");
+}
+
+static void check_null_instance(void) {
+    fmi2ValueReference vr = vr_tau1;
+    fmi2Real r = 0;
+    fmi2Integer i = 0;
+    fmi2Boolean b = 0;
+    fmi2String s = NULL;
+    fmi2FMUstate st = NULL;
+    fmi2Byte bytes[8];
+    size_t n = 0;
+    fmi2Status status;
+    F.FreeInstance(NULL);
+    CHECK(F.SetDebugLogging(NULL, fmi2True, 0, NULL) == fmi2Error, "null: SetDebugLogging");
+    CHECK(F.SetupExperiment(NULL, 0, 0, 0, 0, 0) == fmi2Error, "null: SetupExperiment");
+    CHECK(F.EnterInitializationMode(NULL) == fmi2Error, "null: EnterInitializationMode");
+    CHECK(F.ExitInitializationMode(NULL) == fmi2Error, "null: ExitInitializationMode");
+    CHECK(F.Terminate(NULL) == fmi2Error, "null: Terminate");
+    CHECK(F.Reset(NULL) == fmi2Error, "null: Reset");
+    CHECK(F.GetReal(NULL, &vr, 1, &r) == fmi2Error, "null: GetReal");
+    CHECK(F.GetInteger(NULL, &vr, 1, &i) == fmi2Error, "null: GetInteger");
+    CHECK(F.GetBoolean(NULL, &vr, 1, &b) == fmi2Error, "null: GetBoolean");
+    CHECK(F.GetString(NULL, &vr, 1, &s) == fmi2Error, "null: GetString");
+    CHECK(F.SetReal(NULL, &vr, 1, &r) == fmi2Error, "null: SetReal");
+    CHECK(F.SetInteger(NULL, &vr, 1, &i) == fmi2Error, "null: SetInteger");
+    CHECK(F.SetBoolean(NULL, &vr, 1, &b) == fmi2Error, "null: SetBoolean");
+    CHECK(F.SetString(NULL, &vr, 1, &s) == fmi2Error, "null: SetString");
+    CHECK(F.GetFMUstate(NULL, &st) == fmi2Error, "null: GetFMUstate");
+    CHECK(F.SetFMUstate(NULL, st) == fmi2Error, "null: SetFMUstate");
+    CHECK(F.FreeFMUstate(NULL, &st) == fmi2Error, "null: FreeFMUstate");
+    CHECK(F.SerializedFMUstateSize(NULL, st, &n) == fmi2Error, "null: SerializedFMUstateSize");
+    CHECK(F.SerializeFMUstate(NULL, st, bytes, 8) == fmi2Error, "null: SerializeFMUstate");
+    CHECK(F.DeSerializeFMUstate(NULL, bytes, 8, &st) == fmi2Error, "null: DeSerializeFMUstate");
+    CHECK(F.GetDirectionalDerivative(NULL, &vr, 1, &vr, 1, &r, &r) == fmi2Error,
+          "null: GetDirectionalDerivative");
+    CHECK(F.SetRealInputDerivatives(NULL, &vr, 1, &i, &r) == fmi2Error,
+          "null: SetRealInputDerivatives");
+    CHECK(F.GetRealOutputDerivatives(NULL, &vr, 1, &i, &r) == fmi2Error,
+          "null: GetRealOutputDerivatives");
+    CHECK(F.DoStep(NULL, 0, 1e-3, 0) == fmi2Error, "null: DoStep");
+    CHECK(F.CancelStep(NULL) == fmi2Error, "null: CancelStep");
+    CHECK(F.GetStatus(NULL, fmi2DoStepStatus, &status) == fmi2Error, "null: GetStatus");
+    CHECK(F.GetRealStatus(NULL, fmi2LastSuccessfulTime, &r) == fmi2Error, "null: GetRealStatus");
+    CHECK(F.GetIntegerStatus(NULL, fmi2DoStepStatus, &i) == fmi2Error, "null: GetIntegerStatus");
+    CHECK(F.GetBooleanStatus(NULL, fmi2Terminated, &b) == fmi2Error, "null: GetBooleanStatus");
+    CHECK(F.GetStringStatus(NULL, fmi2DoStepStatus, &s) == fmi2Error, "null: GetStringStatus");
+}
+
+static void check_null_arguments(fmi2Component c) {
+    fmi2ValueReference vr = vr_tau1;
+    fmi2Real r = 0;
+    fmi2Integer i = 0;
+    fmi2Boolean b = 0;
+    fmi2FMUstate st = NULL;
+    fmi2Byte bytes[8];
+    EXPECT_ERROR(F.SetDebugLogging(c, fmi2True, 1, NULL), "categories = NULL");
+    EXPECT_ERROR(F.GetReal(c, NULL, 1, &r), "vr = NULL");
+    EXPECT_ERROR(F.GetReal(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetInteger(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetBoolean(c, NULL, 1, &b), "vr = NULL");
+    EXPECT_ERROR(F.GetString(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.SetReal(c, NULL, 1, &r), "vr = NULL");
+    EXPECT_ERROR(F.SetReal(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.SetInteger(c, NULL, 1, &i), "vr = NULL");
+    EXPECT_ERROR(F.SetBoolean(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.SetString(c, &vr, 1, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetFMUstate(c, NULL), "FMUstate = NULL");
+    EXPECT_ERROR(F.SetFMUstate(c, NULL), "FMUstate = NULL");
+    EXPECT_ERROR(F.FreeFMUstate(c, NULL), "FMUstate = NULL");
+    EXPECT_OK(F.GetFMUstate(c, &st));
+    EXPECT_ERROR(F.SerializedFMUstateSize(c, st, NULL), "size = NULL");
+    EXPECT_ERROR(F.SerializeFMUstate(c, st, NULL, 8), "serializedState = NULL");
+    EXPECT_ERROR(F.SerializeFMUstate(c, st, bytes, 8), "too small");
+    EXPECT_ERROR(F.DeSerializeFMUstate(c, NULL, 8, &st), "serializedState = NULL");
+    EXPECT_ERROR(F.DeSerializeFMUstate(c, bytes, 8, NULL), "FMUstate = NULL");
+    EXPECT_OK(F.FreeFMUstate(c, &st));
+    CHECK(st == NULL, "FreeFMUstate sets the state to NULL");
+    EXPECT_ERROR(F.GetRealStatus(c, fmi2LastSuccessfulTime, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetBooleanStatus(c, fmi2Terminated, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetStatus(c, fmi2DoStepStatus, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetIntegerStatus(c, fmi2DoStepStatus, NULL), "value = NULL");
+    EXPECT_ERROR(F.GetStringStatus(c, fmi2DoStepStatus, NULL), "value = NULL");
+}
+
+static void expect_exit_error(fmi2ValueReference vr, double value, const char *substr) {
+    fmi2Component c = instantiate("bad");
+    CHECK(c != NULL, "instantiate");
+    if (!c) return;
+    EXPECT_OK(F.EnterInitializationMode(c));
+    EXPECT_OK(F.SetReal(c, &vr, 1, &value));
+    EXPECT_ERROR(F.ExitInitializationMode(c), substr);
+    F.FreeInstance(c);
+}
+
+static void check_bad_parameters(void) {
+    const fmi2ValueReference tvr[3] = {vr_ke_t, vr_ke_t + 1, vr_ke_t + 2};
+    const fmi2ValueReference nvr = vr_ke_n;
+    const fmi2Real times[3] = {0.0, 0.2, 0.2};
+    fmi2Integer n = 3;
+    fmi2Component c;
+    expect_exit_error(vr_x0, 0.1, "out of reach");
+    expect_exit_error(vr_xe_period, 0.0, "xe_period");
+    expect_exit_error(vr_ke_period, -1.0, "ke_period");
+    expect_exit_error(vr_ke_amplitude, 50000.0, "ke_amplitude");
+    expect_exit_error(vr_h_int, 0.0, "h_int");
+    expect_exit_error(vr_m2, -1.0, "m2");
+
+    c = instantiate("bad table");
+    CHECK(c != NULL, "instantiate");
+    if (!c) return;
+    EXPECT_OK(F.EnterInitializationMode(c));
+    EXPECT_OK(F.SetReal(c, tvr, 3, times));
+    EXPECT_OK(F.SetInteger(c, &nvr, 1, &n));
+    EXPECT_ERROR(F.ExitInitializationMode(c), "ke_t[3]");
+    n = 17;
+    EXPECT_OK(F.SetInteger(c, &nvr, 1, &n));
+    EXPECT_ERROR(F.ExitInitializationMode(c), "ke_n = 17");
+    n = 2; /* the first two rows are fine: the instance recovers */
+    EXPECT_OK(F.SetInteger(c, &nvr, 1, &n));
+    EXPECT_OK(F.ExitInitializationMode(c));
+    F.FreeInstance(c);
+}
+
+static void check_calls(void) {
+    fmi2Component c = instantiate("calls");
+    const fmi2ValueReference l1 = vr_l1, n_vr = vr_xe_n, b_vr = vr_use_tip_start, bad = 999;
+    const fmi2String cats[2] = {"logEvents", "logNothing"};
+    fmi2Real r = 0, tau[2] = {0, 0}, out[N_OUT], t;
+    fmi2Integer i = 0;
+    fmi2Boolean b = 0;
+    fmi2String s = NULL;
+    fmi2Status status;
+    int before;
+    CHECK(c != NULL, "instantiate");
+    if (!c) return;
+
+    EXPECT_ERROR(F.DoStep(c, 0.0, 1e-3, fmi2True), "fmi2DoStep: Illegal call sequence");
+    EXPECT_ERROR(F.GetReal(c, out_vr, 1, &r), "fmi2GetReal: Illegal call sequence");
+    EXPECT_ERROR(F.ExitInitializationMode(c), "Illegal call sequence");
+    EXPECT_ERROR(F.Terminate(c), "Illegal call sequence");
+    EXPECT_ERROR(F.CancelStep(c), "Illegal call sequence");
+    EXPECT_ERROR(F.SetDebugLogging(c, fmi2True, 2, cats), "Unknown log category");
+    EXPECT_OK(F.SetDebugLogging(c, fmi2True, 1, cats));
+    EXPECT_OK(F.SetupExperiment(c, fmi2True, 1e-6, 0.0, fmi2True, 0.6));
+    EXPECT_OK(F.EnterInitializationMode(c));
+    EXPECT_ERROR(F.SetupExperiment(c, fmi2False, 0, 0, fmi2False, 0), "Illegal call sequence");
+    EXPECT_OK(F.GetReal(c, out_vr, N_OUT, out));
+    CHECK(fabs(out[4] - 0.034) < 1e-12 && fabs(out[5] - 0.025) < 1e-12,
+          "outputs in initialization mode follow x0, y0");
+    EXPECT_OK(F.GetInteger(c, &n_vr, 1, &i));
+    EXPECT_OK(F.GetBoolean(c, &b_vr, 1, &b));
+    CHECK(i == 0 && b == fmi2True, "start values of xe_n, use_tip_start");
+    EXPECT_OK(F.GetString(c, NULL, 0, NULL));
+    EXPECT_OK(F.SetString(c, NULL, 0, NULL));
+    EXPECT_ERROR(F.GetString(c, &l1, 1, &s), "not a String variable");
+    EXPECT_ERROR(F.GetReal(c, &bad, 1, &r), "Unknown value reference 999");
+    EXPECT_ERROR(F.GetInteger(c, &l1, 1, &i), "(l1) is a Real variable");
+    EXPECT_ERROR(F.SetBoolean(c, &bad, 1, &b), "Unknown value reference 999");
+    EXPECT_ERROR(F.SetReal(c, &out_vr[4], 1, &r), "Variable x is an output");
+    r = NAN;
+    EXPECT_ERROR(F.SetReal(c, tau_vr, 1, &r), "Variable tau1 must be finite");
+    before = n_messages;
+    EXPECT_OK(F.ExitInitializationMode(c));
+    CHECK(n_messages > before, "logEvents reports the initialization");
+    EXPECT_OK(F.SetDebugLogging(c, fmi2False, 0, NULL));
+    EXPECT_OK(F.SetDebugLogging(c, fmi2True, 1, &(fmi2String){"logStatusError"}));
+
+    r = 0.05;
+    EXPECT_ERROR(F.SetReal(c, &l1, 1, &r), "Variable l1 can only be set after instantiation");
+    i = 2;
+    EXPECT_ERROR(F.SetInteger(c, &n_vr, 1, &i), "Variable xe_n can only be set");
+    r = INFINITY;
+    EXPECT_ERROR(F.SetReal(c, &tau_vr[1], 1, &r), "Variable tau2 must be finite");
+    tau[0] = 0.01;
+    tau[1] = NAN;
+    EXPECT_ERROR(F.SetReal(c, tau_vr, 2, tau), "tau2 must be finite");
+    EXPECT_OK(F.GetReal(c, tau_vr, 2, tau));
+    CHECK(tau[0] == 0.0 && tau[1] == 0.0, "a refused fmi2SetReal changes nothing");
+
+    EXPECT_ERROR(F.DoStep(c, 0.0, 0.0, fmi2True), "Communication step size must be > 0");
+    EXPECT_ERROR(F.DoStep(c, 0.0, -1e-3, fmi2True), "Communication step size must be > 0");
+    EXPECT_ERROR(F.DoStep(c, 0.0, NAN, fmi2True), "Communication step size must be > 0");
+    EXPECT_ERROR(F.DoStep(c, 0.5, 1e-3, fmi2True), "does not match the FMU's time");
+    EXPECT_OK(F.DoStep(c, 0.0, 0.00137, fmi2True));
+    EXPECT_OK(F.GetRealStatus(c, fmi2LastSuccessfulTime, &t));
+    CHECK(t == 0.00137, "the FMU's time lands on currentCommunicationPoint + h");
+    EXPECT_OK(F.GetBooleanStatus(c, fmi2Terminated, &b));
+    CHECK(b == fmi2False, "fmi2Terminated is false");
+    CHECK(F.GetStatus(c, fmi2DoStepStatus, &status) == fmi2Discard, "GetStatus discards");
+    CHECK(F.GetIntegerStatus(c, fmi2DoStepStatus, &i) == fmi2Discard, "GetIntegerStatus");
+    CHECK(F.GetStringStatus(c, fmi2DoStepStatus, &s) == fmi2Discard, "GetStringStatus");
+    CHECK(F.GetRealStatus(c, fmi2DoStepStatus, &r) == fmi2Discard, "GetRealStatus kind");
+    EXPECT_ERROR(F.GetDirectionalDerivative(c, &l1, 1, &l1, 1, &r, &r), "Not provided");
+    EXPECT_ERROR(F.SetRealInputDerivatives(c, tau_vr, 1, &i, &r), "Not provided");
+    EXPECT_ERROR(F.GetRealOutputDerivatives(c, out_vr, 1, &i, &r), "Not provided");
+
+    tau[0] = 1e300;
+    tau[1] = -1e300;
+    EXPECT_OK(F.SetReal(c, tau_vr, 2, tau));
+    EXPECT_ERROR(F.DoStep(c, t, 1e-3, fmi2True), "non-finite");
+    EXPECT_OK(F.GetRealStatus(c, fmi2LastSuccessfulTime, &r));
+    EXPECT_OK(F.GetReal(c, out_vr, N_OUT, out));
+    CHECK(r == t && isfinite(out[0]) && isfinite(out[2]), "a rejected step leaves the state");
+    tau[0] = tau[1] = 0.0;
+    EXPECT_OK(F.SetReal(c, tau_vr, 2, tau));
+    EXPECT_OK(F.DoStep(c, t, 1e-3, fmi2True));
+
+    EXPECT_OK(F.Terminate(c));
+    EXPECT_OK(F.GetReal(c, out_vr, N_OUT, out));
+    EXPECT_ERROR(F.DoStep(c, t + 1e-3, 1e-3, fmi2True), "Illegal call sequence");
+    EXPECT_ERROR(F.SetReal(c, tau_vr, 2, tau), "Illegal call sequence");
+    EXPECT_OK(F.Reset(c));
+    EXPECT_OK(F.EnterInitializationMode(c));
+    EXPECT_OK(F.ExitInitializationMode(c));
+    EXPECT_OK(F.DoStep(c, 0.0, 1e-3, fmi2True));
+    check_null_arguments(c);
+    F.FreeInstance(c);
+}
+
+static void check_two_instances_and_states(void) {
+    enum { N = 300, K = 120 };
+    static double alone[N][N_OUT], a[N][N_OUT], b[N][N_OUT], tail[N][N_OUT];
+    fmi2Component c1, c2, c3;
+    fmi2FMUstate st = NULL, st2 = NULL;
+    size_t size = 0;
+    fmi2Byte *bytes;
+    int k;
+
+    c1 = ready("alone", 0.0355);
+    if (!c1) return;
+    for (k = 0; k < N; k++) step(c1, k * 1e-3, alone[k]);
+    F.FreeInstance(c1);
+
+    c1 = ready("one", 0.0355);
+    c2 = ready("two", 0.036);
+    if (!c1 || !c2) return;
+    for (k = 0; k < N; k++) {
+        step(c1, k * 1e-3, a[k]);
+        step(c2, k * 1e-3, b[k]);
+        if (k == K - 1) EXPECT_OK(F.GetFMUstate(c1, &st));
+    }
+    CHECK(memcmp(alone, a, sizeof(a)) == 0, "two interleaved instances match one run alone");
+    CHECK(memcmp(a, b, sizeof(a)) != 0, "the second instance follows its own wall");
+    for (k = 0; k < N; k++) CHECK(a[k][8] >= 0.0, "f_e >= 0");
+
+    EXPECT_OK(F.SetFMUstate(c1, st));
+    for (k = K; k < N; k++) step(c1, k * 1e-3, tail[k]);
+    CHECK(memcmp(&a[K], &tail[K], sizeof(a[0]) * (N - K)) == 0, "SetFMUstate rolls back");
+
+    EXPECT_OK(F.SerializedFMUstateSize(c1, st, &size));
+    bytes = (fmi2Byte *)malloc(size);
+    EXPECT_OK(F.SerializeFMUstate(c1, st, bytes, size));
+    EXPECT_OK(F.FreeFMUstate(c1, &st));
+    EXPECT_ERROR(F.DeSerializeFMUstate(c2, bytes, size - 1, &st2), "bytes");
+    c3 = instantiate("three");
+    EXPECT_OK(F.DeSerializeFMUstate(c3, bytes, size, &st2));
+    EXPECT_OK(F.SetFMUstate(c3, st2));
+    for (k = K; k < N; k++) step(c3, k * 1e-3, tail[k]);
+    CHECK(memcmp(&a[K], &tail[K], sizeof(a[0]) * (N - K)) == 0, "a deserialized state too");
+    EXPECT_OK(F.GetFMUstate(c3, &st2)); /* overwrite the state in place */
+    EXPECT_OK(F.FreeFMUstate(c3, &st2));
+    bytes[0] ^= 0x5a;
+    EXPECT_ERROR(F.DeSerializeFMUstate(c3, bytes, size, &st2), "not a state serialized");
+    free(bytes);
+    F.FreeInstance(c1);
+    F.FreeInstance(c2);
+    F.FreeInstance(c3);
+}
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static int bench(long n) {
+    double out[N_OUT], tau[2] = {0.0058, 0.0035}, t0, t1, sum = 0;
+    long k;
+    fmi2Component c = ready("bench", 0.0375);
+    if (!c) return 1;
+    t0 = now();
+    for (k = 0; k < n; k++) {
+        F.SetReal(c, tau_vr, 2, tau);
+        if (F.DoStep(c, k * 1e-3, 1e-3, fmi2True) != fmi2OK) return 1;
+        F.GetReal(c, out_vr, N_OUT, out);
+        sum += out[4];
+    }
+    t1 = now();
+    printf("c_us_per_step %.6g\n", (t1 - t0) / n * 1e6);
+    printf("checksum %.17g\n", sum);
+    F.FreeInstance(c);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    void *lib;
+    int rc = 0;
+    if (argc < 3) {
+        fprintf(stderr, "usage: %s FingerPlant.so check | bench N\n", argv[0]);
+        return 2;
+    }
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+#define LOAD(name)                                                                                 \
+    *(void **)(&F.name) = dlsym(lib, "fmi2" #name);                                                \
+    if (!F.name) {                                                                                 \
+        fprintf(stderr, "missing symbol fmi2" #name "\n");                                         \
+        return 2;                                                                                  \
+    }
+    FUNCS(LOAD)
+    if (strcmp(argv[2], "bench") == 0) {
+        rc = bench(argc > 3 ? atol(argv[3]) : 10000);
+    } else {
+        check_instantiate();
+        check_null_instance();
+        check_calls();
+        check_bad_parameters();
+        check_two_instances_and_states();
+        printf("harness: %d checks, %d failures\n", checks, failures);
+        rc = failures != 0;
+    }
+    dlclose(lib);
+    return rc;
+}
