@@ -21,14 +21,16 @@ class FATWeights:
 
     Two families of weights:
 
-    - linear ones, ``W1..W4`` (and ``W7v`` for time-varying stiffness), one row
-      each of ``self.W`` (shape (m, n)): compensator ``s c W_i.Z / k'_e``;
-    - the stiffness weight ``W6`` (a scalar, constant stiffness) or ``W6v``
-      (a vector on the basis, time-varying stiffness), ``self.w6``:
-      compensator ``-k_f (W6 . Z6) e_f / k'_e`` with Z6 = [1] or Z.
+    - linear ones, ``W1..W4`` (and ``W7v`` for time-varying stiffness), the rows
+      of ``self.W`` (shape (m, n)): compensator ``s c W_i.Z / k'_e``;
+    - the stiffness weight: ``W6``, a scalar (constant stiffness), compensator
+      ``-k_f W6 e_f / k'_e``; or ``W6v``, a vector on the basis (time-varying
+      stiffness), compensator ``-k_f (W6v . Z) e_f / k'_e``. ``self.w6`` is it
+      as an array (length 1 or n).
 
     All start at zero. :meth:`update` integrates the laws once per control
-    period with explicit Euler.
+    period with explicit Euler. All vector weights live in one matrix so that
+    a control sample costs a handful of numpy calls.
 
     Parameters
     ----------
@@ -52,44 +54,91 @@ class FATWeights:
         laws = LINEAR_LAWS[variant]
         coef = {"b_d": b_d, "k_d": k_d}
         self.variant = variant
+        self.varying = variant == "varying_stiffness"
         self.names = tuple(name for name, _, _ in laws)
+        self.n = int(n)
         self.k_e_guess = float(k_e_guess)
         self.k_f = float(k_f)
         self.sigma = float(sigma)
-        # s c of each linear law
-        self._sc = np.array([s * coef[c] for _, s, c in laws])
-        self._sc_over_ke = self._sc / self.k_e_guess
-        self._q = np.array([float(Q["Q" + name[1:]]) for name in self.names])[:, None]
-        self.varying = variant == "varying_stiffness"
+        m = len(laws)
+        self._m = m
+        sc = np.array([s * coef[c] for _, s, c in laws])  # s c of each linear law
+        q = np.array([float(Q["Q" + name[1:]]) for name in self.names])
         self.q6 = float(Q["Q6v"] if self.varying else Q["Q6"])
-        self.n = int(n)
-        self.W = np.zeros((len(laws), self.n))
-        self.w6 = np.zeros(self.n if self.varying else 1)
+        rows = m + 1 if self.varying else m
+        # one matrix holds W1..W4 (, W7v) and, for varying stiffness, W6v as its last row
+        self._M = np.zeros((rows, self.n))
+        self.W = self._M[:m]
+        self._w6 = 0.0  # W6 of the constant-stiffness law
+        # per row: Omega weight (s c / k'_e; 0 for the W6v row), Q^-1, and Q^-1 s c (rate per e_f)
+        self._sc = sc
+        self._sc_over_ke = sc / self.k_e_guess
+        self._omega_coef = np.append(self._sc_over_ke, [0.0] * (rows - m))
+        self._q = np.append(q, [self.q6] * (rows - m))
+        self._q_sc = np.append(q * sc, [0.0] * (rows - m))
+        self._h = None
+        self._v = np.zeros(rows)  # M @ Z at the last sample
 
-    def _z6(self, z: np.ndarray) -> np.ndarray:
-        return z if self.varying else np.ones(1)
+    @property
+    def w6(self) -> np.ndarray:
+        """W6 (length-1 array) or W6v (a view of length n)."""
+        return self._M[self._m] if self.varying else np.array([self._w6])
 
-    def linear_omegas(self, z: np.ndarray) -> np.ndarray:
-        """Omega_i = s c (W_i . Z) / k'_e for each linear law, in ``self.names`` order (9), (35)."""
-        return self._sc_over_ke * (self.W @ z)
+    def compensators(self, z: np.ndarray, e_f: float) -> tuple[float, float]:
+        """(sum of the linear Omegas, the stiffness Omega) at this sample, from the current weights."""
+        v = self._M @ z
+        self._v = v
+        # (9), (35): Omega1..4 (, Omega7v) = s c W_i.Z / k'_e
+        omega_lin = float(self._omega_coef @ v)
+        # (9): Omega6 = -k_f W6 e_f / k'_e; (35): Omega6v = -k_f (W6v . Z) e_f / k'_e
+        w6z = float(v[self._m]) if self.varying else self._w6
+        return omega_lin, -self.k_f * w6z * e_f / self.k_e_guess
+
+    def linear_omegas(self, z: np.ndarray | None = None) -> np.ndarray:
+        """Omega_i = s c (W_i . Z) / k'_e of each linear law, in ``self.names`` order.
+
+        Without ``z``: the values of the last :meth:`compensators` call.
+        """
+        v = self._v[: self._m] if z is None else self.W @ z
+        return self._sc_over_ke * v
 
     def stiffness_omega(self, z: np.ndarray, e_f: float) -> float:
         """Omega6 = -k_f W6 e_f / k'_e (9), or Omega6v = -k_f (W6v . Z) e_f / k'_e (35)."""
-        return -self.k_f * float(self.w6 @ self._z6(z)) * e_f / self.k_e_guess
+        w6z = float(self.w6 @ z) if self.varying else self._w6
+        return -self.k_f * w6z * e_f / self.k_e_guess
 
     def rates(self, z: np.ndarray, e_f: float) -> tuple[np.ndarray, np.ndarray]:
         """Time derivatives (dW/dt, dw6/dt) of all weights at this instant."""
         # (10), (32), (36): dW_i = Q_i^-1 (s c Z e_f - sigma W_i)
-        dW = self._q * (np.outer(self._sc * e_f, z) - self.sigma * self.W)
+        dW = self._q[: self._m, None] * (np.multiply.outer(self._sc * e_f, z) - self.sigma * self.W)
+        z6 = z if self.varying else np.ones(1)
         # (10), (32): dW6 = -Q6^-1 (k_f e_f^2 + sigma W6); (36): dW6v = -Q6v^-1 (k_f Z e_f^2 + sigma W6v)
-        dw6 = -self.q6 * (self.k_f * e_f * e_f * self._z6(z) + self.sigma * self.w6)
+        dw6 = -self.q6 * (self.k_f * e_f * e_f * z6 + self.sigma * self.w6)
         return dW, dw6
 
     def update(self, z: np.ndarray, e_f: float, h: float) -> None:
-        """One explicit-Euler step of length h of every update law."""
-        dW, dw6 = self.rates(z, e_f)
-        self.W += h * dW
-        self.w6 += h * dw6
+        """One explicit-Euler step of length h of every update law (the rates use the weights before it)."""
+        if h != self._h:
+            self._h = h
+            self._decay = (1.0 - h * self.sigma * self._q)[:, None]
+            self._h_q_sc = h * self._q_sc
+        M = self._M
+        if self.sigma:
+            # (32): the -Q^-1 sigma W part of every law
+            M *= self._decay
+        # (10), (36): + h Q^-1 s c e_f Z, and for W6v - h Q6v^-1 k_f e_f^2 Z
+        a = self._h_q_sc * e_f
+        stiff = -h * self.q6 * self.k_f * e_f * e_f
+        if self.varying:
+            a[self._m] = stiff
+        else:
+            # (10), (32): W6 is a scalar
+            self._w6 = self._w6 * (1.0 - h * self.sigma * self.q6) + stiff
+        M += np.multiply.outer(a, z)
+
+    def norm(self) -> float:
+        """Euclidean norm of all weights together."""
+        return float(np.sqrt(np.vdot(self._M, self._M) + self._w6 * self._w6))
 
     def as_dict(self) -> dict[str, np.ndarray]:
         """Copies of the weights by the paper's names (W1..W4, W6 or W6v, W7v)."""

@@ -33,18 +33,20 @@ class FourierBasis:
         self.n = int(n)
         self.period = float(period)
         self.omega = 2.0 * math.pi / self.period
-        # harmonic number of the cos terms (indices 1, 3, ...) and sin terms (2, 4, ...)
-        self._kc = self.omega * np.arange(1, self.n // 2 + 1, dtype=float)
-        self._ks = self.omega * np.arange(1, (self.n - 1) // 2 + 1, dtype=float)
-        self._z = np.empty(self.n)
-        self._z[0] = 1.0
+        self._harmonics = self.n // 2
 
     def __call__(self, t: float) -> np.ndarray:
         """Return Z(t) as a new array of shape (n,)."""
-        z = self._z.copy()
-        z[1::2] = np.cos(self._kc * t)
-        z[2::2] = np.sin(self._ks * t)
-        return z
+        # higher harmonics by angle addition from cos wt, sin wt: two trig calls
+        # per sample, rounding error a few ulp for the 5th harmonic
+        c1, s1 = math.cos(self.omega * t), math.sin(self.omega * t)
+        z = [1.0, c1, s1]
+        c, s = c1, s1
+        for _ in range(self._harmonics - 1):
+            c, s = c * c1 - s * s1, s * c1 + c * s1
+            z.append(c)
+            z.append(s)
+        return np.array(z[: self.n])
 
     def __repr__(self) -> str:
         return f"FourierBasis(n={self.n}, period={self.period})"

@@ -71,7 +71,6 @@ class FATController:
         self.contact = False
         self.t_contact: float | None = None
         self._xr_dot_prev: float | None = None
-        self._omega_lin = np.zeros(len(self.weights.names))
         self._omega5 = self._omega6 = self._omega_rob = 0.0
         self.e_f = self.f_d = self.x_d = self.y_d = 0.0
         self.xr_dot = self.yr_dot = self.xr_ddot = self.yr_ddot = 0.0
@@ -85,7 +84,8 @@ class FATController:
     @property
     def omegas(self) -> dict[str, float]:
         """The compensators of the last sample by the paper's names (Omega1.., Omega5, Omega6(v), Omega7v, robust)."""
-        out = {"Omega" + n[1:]: float(v) for n, v in zip(self.weights.names, self._omega_lin)}
+        lin = self.weights.linear_omegas() if self.contact else np.zeros(len(self.weights.names))
+        out = {"Omega" + n[1:]: float(v) for n, v in zip(self.weights.names, lin)}
         out["Omega5"] = self._omega5
         out["Omega6v" if self.weights.varying else "Omega6"] = self._omega6
         out["Omega_robust"] = self._omega_rob
@@ -99,12 +99,11 @@ class FATController:
         e_f = f_e - f_d
         z = self.basis(t)
         w = self.weights
-        self._omega_lin = w.linear_omegas(z)
-        self._omega6 = w.stiffness_omega(z, e_f)
+        omega_lin, self._omega6 = w.compensators(z, e_f)
         self._omega5 = desired_force_compensator(f_d, fd_dot, b_d, k_d, k_e_guess)
         r = c.robust
         self._omega_rob = robust_compensator(e_f, r.delta, r.function, r.delta_ef, k_e_guess)
-        self.omega_sum = float(self._omega_lin.sum()) + self._omega5 + self._omega6 + self._omega_rob
+        self.omega_sum = omega_lin + self._omega5 + self._omega6 + self._omega_rob
         xr_dot = contact_reference_velocity(x, c.x_e_guess, self.omega_sum, e_f, b_d, k_d, c.k_f)
         # xr_ddot only enters rho of (57): backward difference, 0 on the first contact sample
         prev = self._xr_dot_prev

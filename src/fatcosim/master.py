@@ -72,10 +72,11 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     max_f, max_tau, max_pos = run.max_force, run.max_torque, run.max_position_error
     stride = max(1, N // 100)
     reason, t_fail, n_done = None, None, 0
-    wall0 = _time.perf_counter()
+    wall0 = loop0 = _time.perf_counter()
     try:
         y = plant.initialize(t0, t0 + N * h)
-        W, w6 = ctl.weights.W, ctl.weights.w6
+        weights = ctl.weights
+        loop0 = _time.perf_counter()
         for n in range(N + 1):
             t = t0 + n * h
             m = y[:]
@@ -96,7 +97,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
                     reason = f"position error exceeds run.max_position_error = {max_pos:g} m"
             x_e = m[ix_e] if ix_e is not None else math.nan
             k_e = m[ik_e] if ik_e is not None else math.nan
-            w_norm = math.sqrt(float(np.vdot(W, W)) + float(np.vdot(w6, w6)))
+            w_norm = weights.norm()
             rec[n] = (t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
                       ctl.x_d, ctl.y_d, ctl.f_d, ctl.e_f, m[5] - ctl.y_d, ctl.xr_dot, ctl.yr_dot,
                       ctl.z_x, ctl.z_y, ctl.omega_sum, w_norm, tau1, tau2, float(ctl.contact))
@@ -117,7 +118,8 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
         reason, t_fail = "interrupted by the user", t0 + n_done * h
     finally:
         plant.close()
-    wall = _time.perf_counter() - wall0
+    wall_end = _time.perf_counter()
+    wall, loop = wall_end - wall0, wall_end - loop0
     if progress is not None and reason is None:
         progress(N, N)
     columns = {name: rec[:n_done, i].copy() for i, name in enumerate(COLUMNS)}
@@ -131,7 +133,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
         "planned_steps": N,
         "step": h,
         "wall_s": wall,
-        "us_per_step": 1e6 * wall / max(1, n_done),
+        "us_per_step": 1e6 * loop / max(1, n_done),
         "plant_truth_outputs": has_truth,
         "fmu": str(path),
         "fatcosim_version": __version__,

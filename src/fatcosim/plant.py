@@ -180,8 +180,12 @@ class FMUPlant:
             self._initialized = True
             f = self._fmu
             self._c = f.component
-            self._set_real, self._do_step, self._get_real = f.fmi2SetReal, f.fmi2DoStep, f.fmi2GetReal
-            self._get_real(self._c, self._vr_out, self._n_out, self.y)
+            # the per-step calls go straight to the C functions fmpy loaded and typed
+            # (argtypes set by fmpy), skipping its per-call logging wrapper; the
+            # status is checked here instead
+            dll = f.dll
+            self._set_real, self._do_step, self._get_real = dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal
+            self._check(self._get_real(self._c, self._vr_out, self._n_out, self.y), "fmi2GetReal")
         except FMICallException as exc:
             raise self._fail(exc) from None
         except OSError as exc:
@@ -205,13 +209,21 @@ class FMUPlant:
         u[0] = tau1
         u[1] = tau2
         c = self._c
-        try:
-            self._set_real(c, self._vr_in, 2, u)
-            self._do_step(c, t, h, 1)
-            self._get_real(c, self._vr_out, self._n_out, self.y)
-        except FMICallException as exc:
-            raise self._fail(exc) from None
+        status = self._set_real(c, self._vr_in, 2, u)
+        if status > 1:
+            self._check(status, "fmi2SetReal")
+        status = self._do_step(c, t, h, 1)
+        if status > 1:
+            self._check(status, "fmi2DoStep")
+        status = self._get_real(c, self._vr_out, self._n_out, self.y)
+        if status > 1:
+            self._check(status, "fmi2GetReal")
         return self.y
+
+    def _check(self, status: int, function: str) -> None:
+        """Raise :class:`PlantError` for a status worse than Warning (Discard, Error, Fatal)."""
+        if status > 1:
+            raise self._fail(FMICallException(function=function, status=status))
 
     def close(self) -> None:
         """Terminate and free the instance (no call after fmi2Fatal) and remove the extracted files."""

@@ -152,8 +152,10 @@ def _window(t_eval, t: np.ndarray) -> tuple[float, float] | None:
         t1 = float(np.nanmax(t)) if t.size and np.any(np.isfinite(t)) else t0
     else:
         t0, t1 = (float(v) for v in t_eval)
-    if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
+    if not (math.isfinite(t0) and math.isfinite(t1)):
         raise ValueError(f"bad evaluation window {t_eval!r}")
+    if t1 < t0:  # the run stopped before the window opened
+        return None
     return t0, t1
 
 
@@ -190,7 +192,9 @@ def _robust_ylim(values: np.ndarray, mask: np.ndarray | None = None):
     return lo - pad, hi + pad
 
 
-def _fmt(v: float) -> str:
+def _fmt(v: float | None) -> str:
+    if v is None:  # no sample in the evaluation window (e.g. a run that stopped early)
+        return "n/a"
     v = float(v)
     if not math.isfinite(v):
         return str(v)
