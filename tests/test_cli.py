@@ -1,0 +1,87 @@
+"""The fatcosim command line: help, run outputs, exit statuses, error messages."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fatcosim.cli import main
+from fatcosim.results import read_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+S40K = str(ROOT / "scenarios" / "paper" / "4.1_ke40k.toml")
+REQUIRED_COLUMNS = {"time", "x", "y", "x_d", "y_d", "x_e", "k_e", "f_e", "f_d", "e_f", "tau1", "tau2", "contact"}
+REQUIRED_METRICS = {"max_abs_ef", "rms_ef", "max_abs_ef_contact", "max_abs_ey", "t_contact", "stable",
+                    "steps", "wall_s"}
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["run", "--help"], ["build", "--help"]])
+def test_help_reads_like_the_docs(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: fatcosim" in out and "exit status" in out
+
+
+def test_console_script_runs():
+    r = subprocess.run([sys.executable, "-m", "fatcosim.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("fatcosim ")
+
+
+def test_run_writes_results_metrics_and_figures(tmp_path, capsys):
+    assert main(["run", S40K, "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "max |e_f|" in out and "4.1_ke40k" in out
+    folder = tmp_path / "4.1_ke40k"
+    cols = read_csv(folder / "result.csv")
+    assert list(cols)[0] == "time" and REQUIRED_COLUMNS <= set(cols)
+    assert len(cols["time"]) == 601
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert REQUIRED_METRICS <= set(metrics) and metrics["stable"] is True
+    assert metrics["max_abs_ef"] == pytest.approx(0.092, abs=1e-3)
+    for png in ("force.png", "position.png"):
+        assert (folder / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "k_f = 30.0" in (folder / "scenario.toml").read_text()
+
+
+def test_set_override_changes_the_run(tmp_path, capsys):
+    assert main(["run", S40K, "--out", str(tmp_path), "--quiet", "--no-plots", "--set", "controller.k_f=20",
+                 "--set", "name='kf20'"]) == 0
+    m = json.loads((tmp_path / "kf20" / "metrics.json").read_text())
+    assert "k_f = 20" in (tmp_path / "kf20" / "scenario.toml").read_text()
+    assert m["max_abs_ef"] != pytest.approx(0.092, abs=1e-4)
+
+
+def test_malformed_scenario_one_line_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(Path(S40K).read_text().replace("k_f = 30.0", "k_f = -3.0"))
+    assert main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.toml: controller.k_f:" in err[0]
+    assert not (tmp_path / "out").exists()  # nothing run
+
+
+def test_bad_set_exit_2(tmp_path, capsys):
+    assert main(["run", S40K, "--out", str(tmp_path), "--set", "controller.bogus=1"]) == 2
+    assert "controller.bogus" in capsys.readouterr().err
+
+
+def test_missing_fmu_exit_2_names_path(tmp_path, capsys):
+    assert main(["run", S40K, "--out", str(tmp_path), "--set", f"plant.fmu='{tmp_path}/missing.fmu'"]) == 2
+    err = capsys.readouterr().err
+    assert "missing.fmu: no such FMU file" in err and "Traceback" not in err
+
+
+def test_divergence_exit_1_results_kept(tmp_path, capsys):
+    rc = main(["run", S40K, "--out", str(tmp_path), "--quiet", "--set", "controller.K=[4200, 500]",
+               "--set", "controller.K3=[7000, 3000]"])
+    assert rc == 1
+    out = capsys.readouterr().out
+    assert "stable" in out and "NO at t =" in out
+    folder = tmp_path / "4.1_ke40k"
+    m = json.loads((folder / "metrics.json").read_text())
+    assert m["stable"] is False and m["t_fail"] <= 0.005 and m["reason"]
+    assert len(read_csv(folder / "result.csv")["time"]) == m["steps"] + 1
+    assert (folder / "force.png").exists()
