@@ -84,6 +84,13 @@ def test_do_step_with_nonpositive_step(open_plant, h):
     assert p.fmu.getRealStatus(LAST_SUCCESSFUL_TIME) == 0.0
 
 
+def test_do_step_too_long_for_h_int(open_plant):
+    """More than 1e9 substeps is refused rather than looping for hours."""
+    p = open_plant()
+    _raises_error(p.fmu.doStep, currentCommunicationPoint=0.0, communicationStepSize=1e6)
+    assert "would take more than 1e9 substeps" in _last_error(p)
+
+
 def test_do_step_at_the_wrong_communication_point(open_plant):
     p = open_plant()
     p.step(1e-3)

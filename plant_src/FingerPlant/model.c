@@ -1,5 +1,5 @@
 /* FingerPlant: dynamics, contact, profiles, variable access.
-   Equations: docs/plant.md and /work/shared/design/equations.md section 2. */
+   The equations are written out in docs/plant.md. */
 
 #include <math.h>
 #include <stdarg.h>
@@ -414,9 +414,13 @@ ModelStatus model_advance(ModelData *m, double h, char *err, size_t errlen) {
     const double hi = m->p.h_int, t0 = m->time;
     /* n substeps: n - 1 of h_int, the last one takes what is left of h (a
        shorter remainder, or h_int give or take rounding) */
-    long n = (long)floor(h / hi + 1e-9), k;
+    long n, k;
     double s[4];
     int i;
+    if (!(h / hi <= 1e9))
+        return fail(err, errlen, "A step of %g s would take more than 1e9 substeps of h_int = %g s.",
+                    h, hi);
+    n = (long)floor(h / hi + 1e-9);
     if (h - n * hi > 1e-12 * h) n++;
     memcpy(s, m->s, sizeof(s));
     for (k = 0; k < n - 1; k++) rk4_step(m, t0 + k * hi, hi, s);

@@ -160,7 +160,9 @@ def build_fmu(out_path: str | os.PathLike | None = None, *, force: bool = False,
     with tempfile.TemporaryDirectory(prefix="fatcosim-build-") as tmp:
         binary = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
         _compile(binary, cc)
-        partial = Path(tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")[1])
+        fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
+        os.close(fd)
+        partial = Path(name)
         try:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
                 zf.write(MODEL_DIR / "modelDescription.xml", "modelDescription.xml")
@@ -170,6 +172,7 @@ def build_fmu(out_path: str | os.PathLike | None = None, *, force: bool = False,
                 for name in CROSS_CHECK_FILES:
                     if (MODEL_DIR / name).is_file():
                         zf.write(MODEL_DIR / name, f"documentation/{name}")
+            os.chmod(partial, 0o644)
             os.replace(partial, out)
         finally:
             partial.unlink(missing_ok=True)
