@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from array import array
 import time as _time
 from pathlib import Path
 from typing import Callable
@@ -65,7 +66,10 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     parameters = {**env_parameters(scenario), **scenario.plant.parameters}
     ctl = make_controller(scenario)
     plant = FMUPlant(path, parameters)
-    rec = np.full((N + 1, len(COLUMNS)), np.nan)
+    # one flat buffer of C doubles, a row per sample: cheaper per sample than a numpy row
+    # assignment, and 8 bytes per value (600,000 samples x 26 columns = 125 MB)
+    rec = array("d")
+    append_row = rec.extend
     has_truth = len(plant.output_names) > 9
     ix_e = plant.output_names.index("x_e") if "x_e" in plant.output_names else None
     ik_e = plant.output_names.index("k_e") if "k_e" in plant.output_names else None
@@ -80,7 +84,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
         for n in range(N + 1):
             t = t0 + n * h
             m = y[:]
-            if not math.isfinite(math.fsum(m[:9])):
+            if not math.isfinite(sum(m)):  # nan and inf propagate through the sum
                 bad = [name for name, v in zip(plant.output_names, m) if not math.isfinite(v)]
                 reason = f"non-finite plant output {', '.join(bad)}"
             elif abs(m[8]) > max_f:
@@ -98,9 +102,9 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
             x_e = m[ix_e] if ix_e is not None else math.nan
             k_e = m[ik_e] if ik_e is not None else math.nan
             w_norm = weights.norm()
-            rec[n] = (t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
+            append_row((t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
                       ctl.x_d, ctl.y_d, ctl.f_d, ctl.e_f, m[5] - ctl.y_d, ctl.xr_dot, ctl.yr_dot,
-                      ctl.z_x, ctl.z_y, ctl.omega_sum, w_norm, tau1, tau2, float(ctl.contact))
+                      ctl.z_x, ctl.z_y, ctl.omega_sum, w_norm, tau1, tau2, float(ctl.contact)))
             n_done = n + 1
             if reason is not None:
                 t_fail = t
@@ -122,7 +126,9 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     wall, loop = wall_end - wall0, wall_end - loop0
     if progress is not None and reason is None:
         progress(N, N)
-    columns = {name: rec[:n_done, i].copy() for i, name in enumerate(COLUMNS)}
+    table = np.frombuffer(rec, dtype=float).reshape(-1, len(COLUMNS))
+    columns = {name: table[:, i].copy() for i, name in enumerate(COLUMNS)}
+    del table
     metrics = {"scenario": scenario.name}
     metrics.update(compute_metrics(columns, run.t_eval))
     metrics.update({
