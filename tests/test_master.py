@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fatcosim.build import ensure_fmu
 from fatcosim.master import run_scenario
 from fatcosim.plant import FMUPlant, PlantError
 from fatcosim.scenario import load_scenario
@@ -19,8 +18,8 @@ PAPER_GAINS_AT_1MS = ["controller.K=[4200, 500]", "controller.K1=[10, 30]", "con
 
 
 @pytest.fixture(scope="module")
-def fmu():
-    return ensure_fmu()
+def fmu(plant_fmu):
+    return plant_fmu
 
 
 @pytest.fixture(scope="module")
