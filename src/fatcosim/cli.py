@@ -110,6 +110,11 @@ def _cmd_run(args) -> int:
     return status
 
 
+def _cmd_report(args) -> int:
+    from .report import generate_report
+    return generate_report(args.scenario, args.out, args.jobs)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fatcosim",
@@ -150,6 +155,30 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     r.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("report", help="run scenarios in parallel and write a report like the paper's Sec. 4",
+                       description="Run scenario files (or every *.toml of the directories given; default "
+                                   "scenarios/paper/) in parallel, one worker process per core, and write "
+                                   "OUT/report.md and OUT/report.html: the equivalents of the paper's Figs. 2-13 "
+                                   "for the scenarios run, a table of max and RMS force error against the "
+                                   "paper's claims and the independent figures of equations.md §7, notes on the "
+                                   "differences, and the typo resolutions of docs/paper-cases.md. Also "
+                                   "OUT/summary.json (all metrics), OUT/figures/ (PNGs and figures.json) and "
+                                   "OUT/runs/<name>/ (as `fatcosim run` writes). A run that diverges is "
+                                   "reported, not fatal; it sets exit status 1 unless its file says "
+                                   "expected_diverges = 1. See docs/report.md.",
+                       epilog="examples:\n"
+                              "  fatcosim report\n"
+                              "  fatcosim report scenarios/paper-gains --jobs 2 --out report-paper-gains\n"
+                              "  fatcosim report scenarios/paper/4.1_ke40k.toml my.toml --out /tmp/rep\n\n" + _EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scenario", nargs="*", metavar="SCENARIO_OR_DIR",
+                   help="scenario file(s) or directories of them (default: scenarios/paper/)")
+    p.add_argument("--out", type=Path, default=Path("report"), metavar="DIR",
+                   help="output directory (default: report/)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes (default: the number of cores)")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 
