@@ -140,6 +140,11 @@ class FATWeights:
         """Euclidean norm of all weights together."""
         return float(np.sqrt(np.vdot(self._M, self._M) + self._w6 * self._w6))
 
+    def stiffness_norm(self) -> float:
+        """|W6| or ||W6v||: the stiffness weight, whose law (10)/(36) integrates e_f^2 and so
+        drifts one way for as long as any force error remains, unless sigma (32) is on."""
+        return abs(self._w6) if not self.varying else float(np.sqrt(np.vdot(self._M[self._m], self._M[self._m])))
+
     def as_dict(self) -> dict[str, np.ndarray]:
         """Copies of the weights by the paper's names (W1..W4, W6 or W6v, W7v)."""
         out = {name: self.W[i].copy() for i, name in enumerate(self.names)}

@@ -14,7 +14,7 @@ __all__ = ["COLUMNS", "RunResult", "compute_metrics", "write_csv", "read_csv", "
 #: Recorded columns, in file order (time first). Units: s, rad, rad/s, m, m/s, N, N/m, N m.
 COLUMNS = (
     "time", "q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e", "x_e", "k_e",
-    "x_d", "y_d", "f_d", "e_f", "e_y", "xr_dot", "yr_dot", "z_x", "z_y", "omega_sum", "w_norm",
+    "x_d", "y_d", "f_d", "e_f", "e_y", "xr_dot", "yr_dot", "z_x", "z_y", "omega_sum", "w_norm", "w6_norm",
     "tau1", "tau2", "contact",
 )
 
