@@ -17,6 +17,8 @@ __all__ = [
     "Scenario",
     "RunConfig",
     "PlantConfig",
+    "PlantVariable",
+    "PLANT_VARIABLE_NAMES",
     "EnvironmentConfig",
     "ReferenceConfig",
     "ControllerConfig",
@@ -120,6 +122,21 @@ class RunConfig:
         return round((self.stop_time - self.start_time) / self.step)
 
 
+#: The plant contract's variable names (docs/plant-interface.md): inputs, required outputs,
+#: optional outputs; the keys allowed in ``[plant.variables]``.
+PLANT_VARIABLE_NAMES = ("tau1", "tau2", "q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e",
+                        "x_e", "k_e")
+
+
+class PlantVariable(NamedTuple):
+    """Where a contract variable lives in the FMU: ``value_contract = factor * value_fmu + offset``
+    (for the inputs tau1, tau2 the plant is sent ``(value_contract - offset) / factor``)."""
+
+    name: str
+    factor: float = 1.0
+    offset: float = 0.0
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """The ``[plant]`` table.
@@ -131,10 +148,18 @@ class PlantConfig:
     parameters : dict of str to float, int or bool
         FMU parameter name (``"h_int"``, ``"xe_t[1]"``) -> start value. The environment
         parameters ``xe_*`` / ``ke_*`` are not allowed here: see `env_parameters`.
+    variables : dict of str to PlantVariable
+        ``[plant.variables]``: contract name (one of `PLANT_VARIABLE_NAMES`) -> the FMU's
+        variable, with factor and offset. Contract names not given map to themselves.
+    parameter_names : dict of str to str
+        ``[plant.parameter_names]``: our parameter name (``"l1"``, ``"xe_offset"``, or a
+        table's base name ``"xe_t"`` for all its rows) -> the FMU's parameter name.
     """
 
     fmu: Path | None = None
     parameters: dict[str, float | int | bool] = field(default_factory=dict)
+    variables: dict[str, PlantVariable] = field(default_factory=dict)
+    parameter_names: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -527,7 +552,57 @@ def _plant(t: _Table) -> PlantConfig:
         if not isinstance(v, (bool, int, float)):
             raise t.ctx.error(key, f"expected a number or boolean, {_got(v)}")
         params[name] = v
-    return PlantConfig(fmu=fmu, parameters=params)
+    return PlantConfig(fmu=fmu, parameters=params, variables=_plant_variables(t),
+                       parameter_names=_plant_parameter_names(t))
+
+
+def _fmu_name(ctx: _Ctx, key: str, v: Any) -> str:
+    if not isinstance(v, str) or not v.strip():
+        raise ctx.error(key, f"expected the FMU's variable name (a non-empty string), {_got(v)}")
+    return v
+
+
+def _plant_variables(t: _Table) -> dict[str, PlantVariable]:
+    raw = t.raw("variables", {})
+    vkey = t.path("variables")
+    if not isinstance(raw, dict):
+        raise t.ctx.error(vkey, f"expected a table, {_got(raw)}")
+    out: dict[str, PlantVariable] = {}
+    targets: dict[str, str] = {}
+    for name, v in raw.items():
+        key = f"{vkey}.{name}"
+        if name not in PLANT_VARIABLE_NAMES:
+            raise t.ctx.error(key, "not a plant contract variable; allowed: "
+                                   + ", ".join(PLANT_VARIABLE_NAMES))
+        if isinstance(v, dict):
+            m = _Table(t.ctx, v, key, ("name", "factor", "offset"))
+            target = _fmu_name(t.ctx, m.path("name"), m.raw("name"))
+            factor = m.number("factor", 1.0)
+            if factor == 0.0:
+                raise m.error("factor", "must not be 0")
+            var = PlantVariable(target, factor, m.number("offset", 0.0))
+        else:
+            var = PlantVariable(_fmu_name(t.ctx, key, v))
+        if var.name in targets:
+            raise t.ctx.error(key, f"FMU variable {var.name!r} is already mapped to "
+                                   f"{targets[var.name]}")
+        targets[var.name] = name
+        out[name] = var
+    return out
+
+
+def _plant_parameter_names(t: _Table) -> dict[str, str]:
+    raw = t.raw("parameter_names", {})
+    pkey = t.path("parameter_names")
+    if not isinstance(raw, dict):
+        raise t.ctx.error(pkey, f"expected a table, {_got(raw)}")
+    out: dict[str, str] = {}
+    for name, v in raw.items():
+        key = f"{pkey}.{name}"
+        if not _PARAM_NAME.match(name):
+            raise t.ctx.error(key, "not a parameter name (an identifier, optionally with [index])")
+        out[name] = _fmu_name(t.ctx, key, v)
+    return out
 
 
 _CONTROLLER_KEYS = ("variant", "n_basis", "basis_period", "k_e_guess", "x_e_guess", "K", "K1",
@@ -593,7 +668,8 @@ def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
 
     run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
                                 "max_torque", "max_position_error", "output_every")))
-    plant = _plant(top.sub("plant", ("fmu", "parameters"), required=False))
+    plant = _plant(top.sub("plant", ("fmu", "parameters", "variables", "parameter_names"),
+                           required=False))
     env = top.sub("environment", ("x_e", "k_e"))
     environment = EnvironmentConfig(x_e=_profile(env, "x_e", True),
                                     k_e=_profile(env, "k_e", True))
@@ -757,6 +833,11 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
     if s.plant.fmu is not None:
         plant["fmu"] = str(s.plant.fmu)
     plant["parameters"] = dict(s.plant.parameters)
+    if s.plant.variables:
+        plant["variables"] = {k: {"name": v.name, "factor": v.factor, "offset": v.offset}
+                              for k, v in s.plant.variables.items()}
+    if s.plant.parameter_names:
+        plant["parameter_names"] = dict(s.plant.parameter_names)
     d["plant"] = plant
     d["environment"] = {"x_e": _profile_dict(s.environment.x_e),
                         "k_e": _profile_dict(s.environment.k_e)}
