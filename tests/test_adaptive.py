@@ -76,3 +76,16 @@ def test_without_sigma_no_force_error_keeps_weights():
 def test_unknown_variant_refused():
     with pytest.raises(ValueError, match="variant"):
         FATWeights("bogus", 3, 1.0, 1.0, 1.0, 1.0, Q)
+
+
+def test_separate_sigma_for_the_stiffness_law():
+    # (32) has its own sigma_k for W6: only W6 leaks when sigma = 0, sigma6 = 5
+    w = FATWeights("constant_stiffness", 3, b_d=1270.0, k_d=3000.0, k_f=30.0, k_e_guess=50000.0, Q=Q,
+                   sigma=0.0, sigma6=5.0)
+    w.update(Z, 0.1, 1e-3)
+    before = w.as_dict()
+    w.update(Z, 0.0, 1e-3)
+    after = w.as_dict()
+    np.testing.assert_array_equal(after["W1"], before["W1"])
+    np.testing.assert_allclose(after["W6"], before["W6"] * (1 - 0.3 * 5.0 * 1e-3), rtol=1e-12)
+    assert w.stiffness_norm() == pytest.approx(abs(after["W6"][0]))

@@ -44,11 +44,13 @@ class FATWeights:
     Q : dict
         Scalar Q^-1 gains, keys ``Q1 Q2 Q3 Q4`` and ``Q6`` or ``Q6v, Q7v``.
     sigma : float
-        sigma-modification constant (32), 0 for the plain laws (10), (36).
+        sigma-modification constant (32) of the linear laws, 0 for the plain laws (10), (36).
+    sigma6 : float, optional
+        sigma of the stiffness law (the paper's sigma_k in (32)); default ``sigma``.
     """
 
     def __init__(self, variant: str, n: int, b_d: float, k_d: float, k_f: float,
-                 k_e_guess: float, Q: dict, sigma: float = 0.0) -> None:
+                 k_e_guess: float, Q: dict, sigma: float = 0.0, sigma6: float | None = None) -> None:
         if variant not in LINEAR_LAWS:
             raise ValueError(f"unknown variant {variant!r}; expected one of {sorted(LINEAR_LAWS)}")
         laws = LINEAR_LAWS[variant]
@@ -60,6 +62,7 @@ class FATWeights:
         self.k_e_guess = float(k_e_guess)
         self.k_f = float(k_f)
         self.sigma = float(sigma)
+        self.sigma6 = self.sigma if sigma6 is None else float(sigma6)
         m = len(laws)
         self._m = m
         sc = np.array([s * coef[c] for _, s, c in laws])  # s c of each linear law
@@ -76,6 +79,7 @@ class FATWeights:
         self._omega_coef = np.append(self._sc_over_ke, [0.0] * (rows - m))
         self._q = np.append(q, [self.q6] * (rows - m))
         self._q_sc = np.append(q * sc, [0.0] * (rows - m))
+        self._q_sigma = np.append(q * self.sigma, [self.q6 * self.sigma6] * (rows - m))
         self._h = None
         self._v = np.zeros(rows)  # M @ Z at the last sample
 
@@ -113,17 +117,17 @@ class FATWeights:
         dW = self._q[: self._m, None] * (np.multiply.outer(self._sc * e_f, z) - self.sigma * self.W)
         z6 = z if self.varying else np.ones(1)
         # (10), (32): dW6 = -Q6^-1 (k_f e_f^2 + sigma W6); (36): dW6v = -Q6v^-1 (k_f Z e_f^2 + sigma W6v)
-        dw6 = -self.q6 * (self.k_f * e_f * e_f * z6 + self.sigma * self.w6)
+        dw6 = -self.q6 * (self.k_f * e_f * e_f * z6 + self.sigma6 * self.w6)
         return dW, dw6
 
     def update(self, z: np.ndarray, e_f: float, h: float) -> None:
         """One explicit-Euler step of length h of every update law (the rates use the weights before it)."""
         if h != self._h:
             self._h = h
-            self._decay = (1.0 - h * self.sigma * self._q)[:, None]
+            self._decay = (1.0 - h * self._q_sigma)[:, None]
             self._h_q_sc = h * self._q_sc
         M = self._M
-        if self.sigma:
+        if self.sigma or self.sigma6:
             # (32): the -Q^-1 sigma W part of every law
             M *= self._decay
         # (10), (36): + h Q^-1 s c e_f Z, and for W6v - h Q6v^-1 k_f e_f^2 Z
@@ -133,7 +137,7 @@ class FATWeights:
             a[self._m] = stiff
         else:
             # (10), (32): W6 is a scalar
-            self._w6 = self._w6 * (1.0 - h * self.sigma * self.q6) + stiff
+            self._w6 = self._w6 * (1.0 - h * self.sigma6 * self.q6) + stiff
         M += np.multiply.outer(a, z)
 
     def norm(self) -> float:

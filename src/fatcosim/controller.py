@@ -64,7 +64,7 @@ class FATController:
         self.weights = FATWeights(
             c.variant, c.n_basis, b_d=c.B_d[0], k_d=c.K_d[0], k_f=c.k_f, k_e_guess=c.k_e_guess,
             Q={"Q1": a.Q1, "Q2": a.Q2, "Q3": a.Q3, "Q4": a.Q4, "Q6": a.Q6, "Q6v": a.Q6v, "Q7v": a.Q7v},
-            sigma=a.sigma)
+            sigma=a.sigma, sigma6=a.sigma6)
         self.free_x = FreeSpaceAxis(c.M_d[0], c.B_d[0], c.K_d[0], c.free_space_root[0])
         self.free_y = FreeSpaceAxis(c.M_d[1], c.B_d[1], c.K_d[1], c.free_space_root[1])
         self.l1, self.l2 = c.kinematics.l1, c.kinematics.l2

@@ -183,7 +183,9 @@ class ReferenceConfig:
 class AdaptationConfig:
     """``[controller.adaptation]``: each law's Q^-1 as a scalar (equations.md §4), all >= 0.
 
-    ``sigma`` is the sigma-modification (32); 0 turns it off.
+    ``sigma`` is the sigma-modification (32) of every law; 0 turns it off.
+    ``sigma6`` is the stiffness law's own constant (the paper's sigma_k of (32)),
+    None meaning the same as ``sigma``.
     """
 
     Q1: float = 0.0
@@ -194,6 +196,7 @@ class AdaptationConfig:
     Q6v: float = 0.0
     Q7v: float = 0.0
     sigma: float = 0.0
+    sigma6: float | None = None
 
 
 @dataclass(frozen=True)
@@ -625,8 +628,9 @@ def _controller(t: _Table, plant: PlantConfig, plant_key: str) -> ControllerConf
     dz = t.pair("dz", gt=0.0)
     root = t.string_pair("free_space_root", ["slow", "fast"], _ROOTS)
 
-    a = t.sub("adaptation", _ADAPTATION_KEYS, required=False)
-    adaptation = AdaptationConfig(**{k: a.number(k, 0.0, ge=0.0) for k in _ADAPTATION_KEYS})
+    a = t.sub("adaptation", _ADAPTATION_KEYS + ("sigma6",), required=False)
+    adaptation = AdaptationConfig(**{k: a.number(k, 0.0, ge=0.0) for k in _ADAPTATION_KEYS},
+                                  sigma6=a.number("sigma6", ge=0.0) if a.has("sigma6") else None)
 
     r = t.sub("robust", ("delta", "function", "delta_ef"), required=False)
     robust = RobustConfig(delta=r.number("delta", 0.0, ge=0.0),
@@ -851,7 +855,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         "K": list(c.K), "K1": list(c.K1), "K2": list(c.K2), "K3": list(c.K3),
         "B_d": list(c.B_d), "K_d": list(c.K_d), "M_d": list(c.M_d), "k_f": c.k_f,
         "dz": list(c.dz), "free_space_root": list(c.free_space_root),
-        "adaptation": {k: getattr(c.adaptation, k) for k in _ADAPTATION_KEYS},
+        "adaptation": {k: getattr(c.adaptation, k) for k in _ADAPTATION_KEYS}
+                      | ({} if c.adaptation.sigma6 is None else {"sigma6": c.adaptation.sigma6}),
         "robust": {"delta": c.robust.delta, "function": c.robust.function,
                    "delta_ef": c.robust.delta_ef},
         "kinematics": {"l1": c.kinematics.l1, "l2": c.kinematics.l2},
