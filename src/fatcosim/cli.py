@@ -115,6 +115,19 @@ def _cmd_report(args) -> int:
     return generate_report(args.scenario, args.out, args.jobs)
 
 
+def _cmd_compare(args) -> int:
+    from .compare import compare, update
+
+    if args.update:
+        command = f"fatcosim compare {args.result_dir} {args.reference_dir} --update"
+        return EXIT_FAILED if update(args.result_dir, args.reference_dir, command=command) else EXIT_OK
+    if not args.reference_dir.is_dir():
+        print(f"error: reference folder {args.reference_dir} does not exist", file=sys.stderr)
+        return EXIT_INPUT
+    report = compare(args.result_dir, args.reference_dir, diff_dir=args.diff_dir, image_tol=args.image_tol)
+    return EXIT_OK if report.ok else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fatcosim",
@@ -155,6 +168,32 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     r.set_defaults(func=_cmd_run)
+
+    from .compare import IMAGE_TOL, RULES_TEXT
+    c = sub.add_parser("compare", help="compare results with reference traces and figures",
+                       description="For each scenario folder in REFERENCE_DIR (trace.csv, force.png, "
+                                   "position.png), compare RESULT_DIR/<name>/result.csv and its figures. "
+                                   "Prints every mismatch (scenario, signal, worst deviation, its time) and "
+                                   "writes the evidence (expected/actual/diff figures, overlay plots of "
+                                   "mismatching signals) into --diff-dir. " + RULES_TEXT,
+                       epilog="examples:\n"
+                              "  fatcosim run scenarios/paper/*.toml --out results-ci --quiet\n"
+                              "  fatcosim compare results-ci tests/reference\n"
+                              "  fatcosim compare results-ci tests/reference --update   # accept the new results\n\n"
+                              "exit status: 0 everything matches (or --update succeeded); 1 a mismatch "
+                              "(or a result --update could not use); 2 REFERENCE_DIR does not exist.\n"
+                              "docs: docs/compare.md.",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    c.add_argument("result_dir", type=Path, metavar="RESULT_DIR", help="output root of `fatcosim run`")
+    c.add_argument("reference_dir", type=Path, metavar="REFERENCE_DIR", help="references, e.g. tests/reference")
+    c.add_argument("--update", action="store_true",
+                   help="rewrite the references from RESULT_DIR (and VERSIONS.json) instead of comparing; "
+                        "prints which changed and by how much")
+    c.add_argument("--diff-dir", type=Path, default=None, metavar="DIR",
+                   help="where to write the evidence of mismatches (default: RESULT_DIR/_compare)")
+    c.add_argument("--image-tol", type=float, default=IMAGE_TOL, metavar="T",
+                   help="RMS tolerance of the figure comparison, 0..255 colour scale (default: %(default)s)")
+    c.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("report", help="run scenarios in parallel and write a report like the paper's Sec. 4",
                        description="Run scenario files (or every *.toml of the directories given; default "
