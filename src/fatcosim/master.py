@@ -63,9 +63,15 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     run = scenario.run
     h, t0, N = run.step, run.start_time, run.n_steps
     path = Path(fmu) if fmu is not None else resolve_fmu(scenario)
-    parameters = {**env_parameters(scenario), **scenario.plant.parameters}
+    pc = scenario.plant
     ctl = make_controller(scenario)
-    plant = FMUPlant(path, parameters)
+    plant = FMUPlant(path, pc.parameters, variables=pc.variables,
+                     parameter_names=pc.parameter_names, environment=env_parameters(scenario))
+    for name, value in zip(("l1", "l2"), scenario.controller.kinematics):
+        fmu_value = plant.start_value(name) if name not in pc.parameters else None
+        if fmu_value is not None and fmu_value != value:
+            plant.notes.append(f"controller.kinematics.{name} = {value:g} m, but the plant's "
+                               f"{plant.fmu_parameter_name(name)} is {fmu_value:g}")
     # one flat buffer of C doubles, a row per sample: cheaper per sample than a numpy row
     # assignment, and 8 bytes per value (600,000 samples x 26 columns = 125 MB)
     rec = array("d")
@@ -142,6 +148,9 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
         "us_per_step": 1e6 * loop / max(1, n_done),
         "plant_truth_outputs": has_truth,
         "fmu": str(path),
+        "plant_fmi_version": plant.fmi_version,
+        "plant_environment": "scenario" if plant.environment_sent else "plant's own",
+        "plant_notes": list(plant.notes),
         "fatcosim_version": __version__,
     })
     for key in ("expected_max_abs_ef", "expected_rms_ef"):

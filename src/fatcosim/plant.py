@@ -1,21 +1,29 @@
-"""The plant: a co-simulation FMU driven through fmpy's low-level API."""
+"""The plant: a co-simulation FMU (FMI 2.0 or 3.0) driven through fmpy's low-level API.
+
+The plant contract (docs/plant-interface.md) names the variables the master
+needs. A plant from another tool may call them differently and use other
+units or signs; ``variables`` maps each contract name to the FMU's variable
+with ``value_contract = factor * value_fmu + offset``.
+"""
 
 from __future__ import annotations
 
 import ctypes
 import math
+import re
 import shutil
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping, NamedTuple
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from .controller import MEASUREMENT_NAMES
 
-__all__ = ["FMUPlant", "PlantError", "CONTRACT_INPUTS", "CONTRACT_OUTPUTS", "OPTIONAL_OUTPUTS"]
+__all__ = ["FMUPlant", "PlantError", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
+           "CONTRACT_OUTPUTS", "OPTIONAL_OUTPUTS", "ENVIRONMENT_PREFIXES"]
 
 #: Inputs every plant must have: joint torques [N m].
 CONTRACT_INPUTS = ("tau1", "tau2")
@@ -23,8 +31,53 @@ CONTRACT_INPUTS = ("tau1", "tau2")
 CONTRACT_OUTPUTS = MEASUREMENT_NAMES
 #: Outputs a plant may have: the true wall (plots and checks only, never fed to the controller).
 OPTIONAL_OUTPUTS = ("x_e", "k_e")
+#: Our environment parameters start with these (xe_n, xe_t[i], ..., ke_phase).
+ENVIRONMENT_PREFIXES = ("xe_", "ke_")
+
+
+class ContractVariable(NamedTuple):
+    """One variable of the plant contract."""
+
+    name: str
+    causality: str  # "input" or "output"
+    unit: str
+    meaning: str
+    required: bool = True
+
+
+#: The plant contract, in the order of docs/plant-interface.md.
+CONTRACT = (
+    ContractVariable("tau1", "input", "N.m", "joint 1 torque, held over a step"),
+    ContractVariable("tau2", "input", "N.m", "joint 2 torque, held over a step"),
+    ContractVariable("q1", "output", "rad", "joint 1 angle from +x"),
+    ContractVariable("q2", "output", "rad", "joint 2 angle relative to link 1"),
+    ContractVariable("dq1", "output", "rad/s", "joint 1 velocity"),
+    ContractVariable("dq2", "output", "rad/s", "joint 2 velocity"),
+    ContractVariable("x", "output", "m", "fingertip x (wall normal)"),
+    ContractVariable("y", "output", "m", "fingertip y (along the wall)"),
+    ContractVariable("vx", "output", "m/s", "fingertip x velocity"),
+    ContractVariable("vy", "output", "m/s", "fingertip y velocity"),
+    ContractVariable("f_e", "output", "N", "contact force the finger exerts on the wall, >= 0"),
+    ContractVariable("x_e", "output", "m", "true wall location (plots only)", False),
+    ContractVariable("k_e", "output", "N/m", "true wall stiffness (plots only)", False),
+)
+_BY_NAME = {c.name: c for c in CONTRACT}
+assert tuple(c.name for c in CONTRACT if c.causality == "input") == CONTRACT_INPUTS
+assert tuple(c.name for c in CONTRACT if c.causality == "output" and c.required) == CONTRACT_OUTPUTS
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+#: The floating-point type of each FMI version, and the types our parameters may have.
+_REAL = {2: "Real", 3: "Float64"}
+_INT_TYPES = {2: ("Integer",), 3: ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
+                                   "UInt64")}
+_FLOAT_TYPES = {2: ("Real",), 3: ("Float64", "Float32")}
+_INDEXED = re.compile(r"(.+)\[([0-9]+)\]\Z")
+_SI = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+#: SI exponents of the contract's units, to accept an FMU's differently named unit with the
+#: same base unit (factor 1, offset 0), e.g. "Nm" for "N.m".
+_CONTRACT_SI = {"N.m": {"kg": 1, "m": 2, "s": -2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+                "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "N": {"kg": 1, "m": 1, "s": -2},
+                "N/m": {"kg": 1, "s": -2}}
 
 
 class PlantError(RuntimeError):
@@ -38,45 +91,90 @@ class PlantError(RuntimeError):
         The FMI function that failed, if any.
     status : int or None
         Its FMI status (3 Error, 4 Fatal).
+    problems : list of str
+        For a contract or parameter check: every problem found, one line each.
     """
 
-    def __init__(self, path, message: str, function: str | None = None, status: int | None = None) -> None:
+    def __init__(self, path, message: str, function: str | None = None, status: int | None = None,
+                 problems: list[str] | None = None) -> None:
         super().__init__(f"{path}: {message}")
         self.path, self.function, self.status = Path(path), function, status
+        self.problems = list(problems or [])
 
 
 def _status_name(status: int) -> str:
     return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
 
 
-class FMUPlant:
-    """A finger plant FMU (FMI 2.0 co-simulation), stepped with zero-order-hold torques.
+def _mapping(v: Any) -> tuple[str, float, float]:
+    """(name, factor, offset) of a ``variables`` entry: a name, a (name, factor[, offset])
+    tuple (such as `fatcosim.scenario.PlantVariable`) or a mapping with those keys."""
+    if isinstance(v, str):
+        return v, 1.0, 0.0
+    if isinstance(v, Mapping):
+        return str(v["name"]), float(v.get("factor", 1.0)), float(v.get("offset", 0.0))
+    name, *rest = v
+    factor = float(rest[0]) if rest else 1.0
+    offset = float(rest[1]) if len(rest) > 1 else 0.0
+    return str(name), factor, offset
 
-    The model description is checked against the plant contract on load
-    (inputs :data:`CONTRACT_INPUTS`, outputs :data:`CONTRACT_OUTPUTS`); every
-    problem is reported in one :class:`PlantError`. The per-step path uses
-    fmpy's low-level functions with value-reference and value arrays built
-    once, so no allocation happens per step.
+
+class FMUPlant:
+    """A finger plant FMU (FMI 2.0 or 3.0 co-simulation), stepped with zero-order-hold torques.
+
+    The model description is checked against the plant contract (:data:`CONTRACT`,
+    through ``variables``) on load; every missing or mismatched variable and every
+    bad parameter is reported in one :class:`PlantError`. The per-step path calls
+    the FMU's C functions (fmpy loaded and typed them) with value-reference and
+    value arrays built once, so no array is allocated per step; factors and
+    offsets are applied only to the variables that have them.
 
     Use as a context manager, or call :meth:`close` in a ``finally``: the
-    instance is freed and the extracted FMU removed whatever happened; after an
-    ``fmi2Fatal`` no further call is made into the FMU.
+    instance is freed and the extracted FMU removed whatever happened; after a
+    Fatal status no further call is made into the FMU.
 
     Parameters
     ----------
     path : path-like
         The ``.fmu`` file.
     parameters : mapping
-        Start values to set before initialisation, by FMU variable name.
+        Start values to set before initialisation, by our parameter name (renamed
+        through ``parameter_names``).
     instance_name : str
         Instance name given to the FMU.
+    variables : mapping, optional
+        Contract name -> FMU variable: a name, or ``(name, factor, offset)`` (a
+        `fatcosim.scenario.PlantVariable`), ``value_contract = factor * value_fmu + offset``;
+        the torques are sent as ``(tau - offset) / factor``. Unmapped names map to themselves.
+    parameter_names : mapping, optional
+        Our parameter name -> the FMU's. A table's base name (``"xe_t"``) renames all its
+        rows (``xe_t[3]`` -> ``<name>[3]``). Unmapped names are used as they are.
+    environment : mapping, optional
+        The environment parameters (`fatcosim.scenario.env_parameters`). Sent when the
+        FMU has every one of them; when it has none, they are not sent, the wall is the
+        plant's own, :attr:`environment_sent` is False and :attr:`notes` says so; when
+        it has only some, that is a :class:`PlantError`.
+
+    Attributes
+    ----------
+    fmi_version : int
+        2 or 3.
+    output_names : tuple of str
+        Contract names of :attr:`y`: :data:`CONTRACT_OUTPUTS`, then those of
+        :data:`OPTIONAL_OUTPUTS` the FMU has.
+    environment_sent : bool
+    notes : list of str
+        Things the user should know (wall not sent, kinematics differing, ...).
     """
 
     def __init__(self, path, parameters: Mapping[str, float | int | bool] | None = None,
-                 instance_name: str = "plant") -> None:
+                 instance_name: str = "plant", *, variables: Mapping[str, Any] | None = None,
+                 parameter_names: Mapping[str, str] | None = None,
+                 environment: Mapping[str, float | int] | None = None) -> None:
         self.path = Path(path)
-        self.parameters = dict(parameters or {})
+        self.instance_name = instance_name
         self.log: list[tuple[str, str, str]] = []  # (status, category, message)
+        self.notes: list[str] = []
         self._fmu = None
         self._unzip: str | None = None
         self._fatal = False
@@ -89,58 +187,182 @@ class FMUPlant:
         except Exception as exc:  # fmpy raises zipfile/XML errors of many kinds
             raise PlantError(self.path, f"not a readable FMU: {exc}") from exc
         self.model_description = md
-        if md.fmiVersion != "2.0":
-            raise PlantError(self.path, f"FMI {md.fmiVersion} is not supported by this plant wrapper (FMI 2.0 only)")
+        if md.fmiVersion == "2.0":
+            self.fmi_version = 2
+        elif md.fmiVersion.startswith("3."):
+            self.fmi_version = 3
+        else:
+            raise PlantError(self.path, f"FMI {md.fmiVersion} is not supported by this plant wrapper "
+                                        "(FMI 2.0 and 3.0 are)")
         if md.coSimulation is None:
-            raise PlantError(self.path, "supports only Model Exchange; fatcosim needs a co-simulation FMU "
+            kind = "Model Exchange" if md.modelExchange is not None else "Scheduled Execution"
+            raise PlantError(self.path, f"supports only {kind}; fatcosim needs a co-simulation FMU "
                                         "(Model Exchange support comes later)")
         self._vars = {v.name: v for v in md.modelVariables}
-        self._check_contract()
-        self.output_names = CONTRACT_OUTPUTS + tuple(n for n in OPTIONAL_OUTPUTS if n in self._vars)
-        n_out = len(self.output_names)
-        self._vr_in = (fmi2ValueReference * 2)(*(self._vars[n].valueReference for n in CONTRACT_INPUTS))
-        self._u = (fmi2Real * 2)()
-        self._vr_out = (fmi2ValueReference * n_out)(*(self._vars[n].valueReference for n in self.output_names))
-        #: Latest outputs, in :attr:`output_names` order (a ctypes array, overwritten by every step).
-        self.y = (fmi2Real * n_out)()
-        self._n_out = n_out
-        self._check_parameters()
+        self._units = {u.name: u for u in (md.unitDefinitions or [])}
+        self._map = {c.name: (c.name, 1.0, 0.0) for c in CONTRACT}
+        for name, v in (variables or {}).items():
+            if name not in _BY_NAME:
+                raise PlantError(self.path, f"variables: {name!r} is not a plant contract variable "
+                                            f"(those are {', '.join(_BY_NAME)})")
+            self._map[name] = _mapping(v)
+        self._mapped = set(variables or ())
+        self.parameter_names = dict(parameter_names or {})
+        problems = self._check_contract()
+        self.output_names = CONTRACT_OUTPUTS + tuple(
+            n for n in OPTIONAL_OUTPUTS if self._map[n][0] in self._vars)
+        self.parameters, param_problems = self._check_parameters(dict(parameters or {}),
+                                                                 dict(environment or {}))
+        problems += param_problems
+        if problems:
+            raise PlantError(self.path, "does not meet the plant contract (docs/plant-interface.md): "
+                             + "; ".join(problems), problems=problems)
+        self._build_arrays()
 
     # -- load-time checks --------------------------------------------------------------------
-    def _check_contract(self) -> None:
-        problems = []
-        for name, causality in [(n, "input") for n in CONTRACT_INPUTS] + [(n, "output") for n in CONTRACT_OUTPUTS]:
-            v = self._vars.get(name)
-            if v is None:
-                problems.append(f"{name}: missing (expected a Real {causality})")
-            elif v.type != "Real" or v.causality != causality:
-                problems.append(f"{name}: expected a Real {causality}, the FMU has a {v.type} {v.causality}")
-        for name in OPTIONAL_OUTPUTS:
-            v = self._vars.get(name)
-            if v is not None and (v.type != "Real" or v.causality != "output"):
-                problems.append(f"{name}: expected a Real output, the FMU has a {v.type} {v.causality}")
-        if problems:
-            raise PlantError(self.path, "does not meet the plant contract: " + "; ".join(problems))
+    def _describe(self, c: ContractVariable) -> str:
+        name, factor, offset = self._map[c.name]
+        if c.name not in self._mapped:
+            return c.name
+        conv = "" if (factor, offset) == (1.0, 0.0) else f" (factor {factor:g}, offset {offset:g})"
+        return f"{c.name} -> {name!r}{conv}"
 
-    def _check_parameters(self) -> None:
+    def _unit_of(self, v) -> str | None:
+        unit = getattr(v, "unit", None)
+        if unit is None and getattr(v, "declaredType", None) is not None:
+            unit = getattr(v.declaredType, "unit", None)
+        return unit
+
+    def _same_unit(self, have: str, want: str) -> bool:
+        """Equal names, or the FMU's unit has the contract unit's SI exponents, factor 1, offset 0."""
+        if have == want:
+            return True
+        u = self._units.get(have)
+        if u is None or u.baseUnit is None:
+            return False
+        b = u.baseUnit
+        if float(b.factor) != 1.0 or float(b.offset) != 0.0:
+            return False
+        si = _CONTRACT_SI[want]
+        return all(int(getattr(b, k)) == si.get(k, 0) for k in _SI)
+
+    def _check_contract(self) -> list[str]:
+        real = _REAL[self.fmi_version]
         problems = []
-        for name, value in self.parameters.items():
+        for c in CONTRACT:
+            name, factor, offset = self._map[c.name]
+            want = f"a {real} {c.causality} [{c.unit}]"
+            what = self._describe(c)
             v = self._vars.get(name)
             if v is None:
-                problems.append(f"{name}: no such variable")
-            elif v.causality not in ("parameter", "input") or v.variability == "constant":
-                problems.append(f"{name}: is a {v.variability} {v.causality}, not a parameter")
-            elif v.type not in ("Real", "Integer", "Boolean"):
-                problems.append(f"{name}: {v.type} parameters are not supported")
-            elif not isinstance(value, (int, float)) or (v.type == "Real" and not math.isfinite(value)):
-                problems.append(f"{name}: value {value!r} is not a finite number")
-        if problems:
-            raise PlantError(self.path, "bad plant parameters: " + "; ".join(problems))
+                if c.required or c.name in self._mapped:
+                    problems.append(f"{what}: missing (expected {want}, the FMU has no "
+                                    f"variable {name!r})")
+                continue
+            have = f"a {v.type} {v.causality}"
+            unit = self._unit_of(v)
+            if v.type != real or v.causality != c.causality:
+                problems.append(f"{what}: expected {want}, the FMU has {have}"
+                                + (f" [{unit}]" if unit else ""))
+            elif v.variability not in ("continuous", "discrete"):
+                problems.append(f"{what}: expected a continuous {c.causality}, the FMU's is "
+                                f"{v.variability}")
+            elif getattr(v, "dimensions", None):
+                problems.append(f"{what}: expected a scalar, the FMU's is an array")
+            elif (unit is not None and (factor, offset) == (1.0, 0.0)
+                  and not self._same_unit(unit, c.unit)):
+                problems.append(f"{what}: expected unit {c.unit}, the FMU's is {unit} (give a factor "
+                                f"in [plant.variables] to convert)")
+        return problems
+
+    def fmu_parameter_name(self, name: str) -> str:
+        """The FMU's name of our parameter ``name`` (through ``parameter_names``)."""
+        if name in self.parameter_names:
+            return self.parameter_names[name]
+        m = _INDEXED.match(name)
+        if m and m.group(1) in self.parameter_names:
+            return f"{self.parameter_names[m.group(1)]}[{m.group(2)}]"
+        return name
+
+    def _parameter_problem(self, name: str, value) -> str | None:
+        fname = self.fmu_parameter_name(name)
+        shown = name if fname == name else f"{name} -> {fname!r}"
+        v = self._vars.get(fname)
+        if v is None:
+            return f"{shown}: no such variable"
+        if v.causality not in ("parameter", "input") or v.variability == "constant":
+            return f"{shown}: is a {v.variability} {v.causality}, not a parameter"
+        types = _FLOAT_TYPES[self.fmi_version] + _INT_TYPES[self.fmi_version] + ("Boolean",)
+        if v.type not in types:
+            return f"{shown}: {v.type} parameters are not supported"
+        if not isinstance(value, (int, float)) or (isinstance(value, float) and not math.isfinite(value)):
+            return f"{shown}: value {value!r} is not a finite number"
+        if v.type in _INT_TYPES[self.fmi_version] and float(value) != int(value):
+            return f"{shown}: value {value!r} is not an integer, the FMU's is {v.type}"
+        return None
+
+    def _check_parameters(self, parameters: dict, environment: dict) -> tuple[dict, list[str]]:
+        """The parameters to send, by FMU name, and the problems found."""
+        problems = [p for n, v in parameters.items() if (p := self._parameter_problem(n, v))]
+        self.environment_sent = False
+        if environment:
+            have = [n for n in environment if self.fmu_parameter_name(n) in self._vars]
+            if len(have) == len(environment):
+                problems += [p for n, v in environment.items() if (p := self._parameter_problem(n, v))]
+                parameters = {**environment, **parameters}
+                self.environment_sent = True
+            elif have:
+                missing = [n for n in environment if n not in have]
+                problems.append("the FMU has some of the environment parameters but not "
+                                f"{', '.join(missing)} (all or none are needed; "
+                                "map them with [plant.parameter_names])")
+            else:
+                self.notes.append("the FMU has none of the environment parameters (xe_*, ke_*): "
+                                  "the scenario's [environment] is not sent, the wall is the "
+                                  "plant's own")
+        return {self.fmu_parameter_name(n): v for n, v in parameters.items()}, problems
+
+    def start_value(self, name: str) -> float | None:
+        """Start value of our parameter ``name`` in the FMU's model description (None if absent)."""
+        v = self._vars.get(self.fmu_parameter_name(name))
+        if v is None or v.start is None:
+            return None
+        try:
+            return float(v.start)
+        except (TypeError, ValueError):
+            return None
+
+    def _build_arrays(self) -> None:
+        c_vr, c_real = ctypes.c_uint32, ctypes.c_double  # fmi2ValueReference / fmi3ValueReference
+        n_out = len(self.output_names)
+        self._vr_in = (c_vr * 2)(*(self._vars[self._map[n][0]].valueReference for n in CONTRACT_INPUTS))
+        self._u = (c_real * 2)()
+        self._vr_out = (c_vr * n_out)(*(self._vars[self._map[n][0]].valueReference
+                                         for n in self.output_names))
+        #: Latest outputs, in :attr:`output_names` order (a ctypes array, overwritten by every step).
+        self.y = (c_real * n_out)()
+        self._n_out = n_out
+        # conversions, only where they are not the identity
+        self._out_scale = tuple((i, self._map[n][1], self._map[n][2])
+                                for i, n in enumerate(self.output_names)
+                                if self._map[n][1:] != (1.0, 0.0))
+        (_, f1, o1), (_, f2, o2) = self._map["tau1"], self._map["tau2"]
+        self._in_scale = (f1, o1, f2, o2) if (f1, o1, f2, o2) != (1.0, 0.0, 1.0, 0.0) else None
+        if self.fmi_version == 3:
+            # fmi3DoStep's out-arguments: eventHandlingNeeded, terminateSimulation, earlyReturn,
+            # lastSuccessfulTime, as pointers made once
+            self._event, self._term, self._early = (ctypes.c_bool(False) for _ in range(3))
+            self._last_time = ctypes.c_double(0.0)
+            self._step_args = (ctypes.pointer(self._event), ctypes.pointer(self._term),
+                               ctypes.pointer(self._early), ctypes.pointer(self._last_time))
 
     # -- lifecycle ------------------------------------------------------------------------------
     def _logger(self, component, instance_name, status, category, message) -> None:
         self.log.append((_status_name(status), (category or b"").decode("utf-8", "replace"),
                          (message or b"").decode("utf-8", "replace")))
+
+    def _logger3(self, environment, status, category, message) -> None:
+        self._logger(None, None, status, category, message)
 
     def _callbacks(self) -> fmi2CallbackFunctions:
         from fmpy import calloc, free
@@ -168,57 +390,138 @@ class FMUPlant:
         md = self.model_description
         try:
             self._unzip = extract(str(self.path))
-            self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
-                                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant")
-            self._cb = self._callbacks()  # keep a reference: the FMU calls back into it
-            self._fmu.instantiate(callbacks=self._cb, loggingOn=False)
-            self._instantiated = True
-            self._set_parameters()
-            self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
-            self._fmu.enterInitializationMode()
-            self._fmu.exitInitializationMode()
+            if self.fmi_version == 2:
+                self._init2(md, start_time, stop_time)
+            else:
+                self._init3(md, start_time, stop_time)
             self._initialized = True
-            f = self._fmu
-            self._c = f.component
-            # the per-step calls go straight to the C functions fmpy loaded and typed
-            # (argtypes set by fmpy), skipping its per-call logging wrapper; the
-            # status is checked here instead
-            dll = f.dll
-            self._set_real, self._do_step, self._get_real = dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal
-            self._check(self._get_real(self._c, self._vr_out, self._n_out, self.y), "fmi2GetReal")
+            self._c = self._fmu.component
+            self._get_outputs()
         except FMICallException as exc:
             raise self._fail(exc) from None
         except OSError as exc:
             raise PlantError(self.path, f"cannot load the FMU's binary for this platform: {exc}") from exc
+        except Exception as exc:
+            if not self._instantiated and "instantiate" in str(exc).lower():
+                last = "; ".join(m for _, _, m in self.log[-3:])
+                raise PlantError(self.path, f"instantiation failed{f' ({last})' if last else ''}",
+                                 function="Instantiate") from exc
+            raise
         return self.y
+
+    def _init2(self, md, start_time: float, stop_time: float) -> None:
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=md.coSimulation.modelIdentifier,
+                              instanceName=self.instance_name)
+        self._cb = self._callbacks()  # keep a reference: the FMU calls back into it
+        self._fmu.instantiate(callbacks=self._cb, loggingOn=False)
+        self._instantiated = True
+        self._set_parameters()
+        self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+        self._fmu.enterInitializationMode()
+        self._fmu.exitInitializationMode()
+        # the per-step calls go straight to the C functions fmpy loaded and typed
+        # (argtypes set by fmpy), skipping its per-call logging wrapper; the
+        # status is checked here instead
+        dll = self._fmu.dll
+        self._set_real, self._do_step, self._get_real = dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal
+        self._names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
+        self.step = self._step2
+
+    def _init3(self, md, start_time: float, stop_time: float) -> None:
+        from fmpy.fmi3 import FMU3Slave
+        self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=md.coSimulation.modelIdentifier,
+                              instanceName=self.instance_name)
+        self._fmu.instantiate(loggingOn=False, logMessage=self._logger3)  # fmpy keeps the callback
+        self._instantiated = True
+        self._set_parameters()
+        self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
+        self._fmu.exitInitializationMode()
+        dll = self._fmu.dll  # the C functions fmpy loaded and typed, without its per-call wrapper
+        self._set_real, self._do_step, self._get_real = (dll.fmi3SetFloat64, dll.fmi3DoStep,
+                                                         dll.fmi3GetFloat64)
+        self._names = ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")
+        self.step = self._step3
 
     def _set_parameters(self) -> None:
         f = self._fmu
+        real = _FLOAT_TYPES[self.fmi_version]
         for name, value in self.parameters.items():
             v = self._vars[name]
-            if v.type == "Real":
-                f.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                f.setInteger([v.valueReference], [int(value)])
+            vr = [v.valueReference]
+            if v.type == "Boolean":
+                f.setBoolean(vr, [bool(value)])
+            elif v.type in real:
+                getattr(f, "setReal" if self.fmi_version == 2 else f"set{v.type}")(vr, [float(value)])
             else:
-                f.setBoolean([v.valueReference], [bool(value)])
+                getattr(f, "setInteger" if self.fmi_version == 2 else f"set{v.type}")(vr, [int(value)])
+
+    def _get_outputs(self) -> None:
+        if self.fmi_version == 2:
+            status = self._get_real(self._c, self._vr_out, self._n_out, self.y)
+        else:
+            status = self._get_real(self._c, self._vr_out, self._n_out, self.y, self._n_out)
+        self._check(status, self._names[2])
+        y = self.y
+        for i, f, o in self._out_scale:
+            y[i] = f * y[i] + o
 
     def step(self, t: float, h: float, tau1: float, tau2: float) -> ctypes.Array:
         """Hold (tau1, tau2) over [t, t + h] and return the outputs at t + h (the array :attr:`y`)."""
+        raise PlantError(self.path, "step() before initialize()")
+
+    def _inputs(self, tau1: float, tau2: float) -> None:
         u = self._u
-        u[0] = tau1
-        u[1] = tau2
+        s = self._in_scale
+        if s is None:
+            u[0] = tau1
+            u[1] = tau2
+        else:
+            u[0] = (tau1 - s[1]) / s[0]
+            u[1] = (tau2 - s[3]) / s[2]
+
+    def _step2(self, t: float, h: float, tau1: float, tau2: float) -> ctypes.Array:
+        self._inputs(tau1, tau2)
         c = self._c
-        status = self._set_real(c, self._vr_in, 2, u)
+        status = self._set_real(c, self._vr_in, 2, self._u)
         if status > 1:
             self._check(status, "fmi2SetReal")
         status = self._do_step(c, t, h, 1)
         if status > 1:
             self._check(status, "fmi2DoStep")
-        status = self._get_real(c, self._vr_out, self._n_out, self.y)
+        y = self.y
+        status = self._get_real(c, self._vr_out, self._n_out, y)
         if status > 1:
             self._check(status, "fmi2GetReal")
-        return self.y
+        for i, f, o in self._out_scale:
+            y[i] = f * y[i] + o
+        return y
+
+    def _step3(self, t: float, h: float, tau1: float, tau2: float) -> ctypes.Array:
+        self._inputs(tau1, tau2)
+        c = self._c
+        status = self._set_real(c, self._vr_in, 2, self._u, 2)
+        if status > 1:
+            self._check(status, "fmi3SetFloat64")
+        status = self._do_step(c, t, h, True, *self._step_args)
+        if status > 1:
+            self._check(status, "fmi3DoStep")
+        if self._term.value or self._early.value:
+            self._stopped(t, h)
+        y = self.y
+        n = self._n_out
+        status = self._get_real(c, self._vr_out, n, y, n)
+        if status > 1:
+            self._check(status, "fmi3GetFloat64")
+        for i, f, o in self._out_scale:
+            y[i] = f * y[i] + o
+        return y
+
+    def _stopped(self, t: float, h: float) -> None:
+        what = ("asked to terminate the simulation" if self._term.value
+                else f"returned early at t = {self._last_time.value!r} instead of {t + h!r}")
+        raise PlantError(self.path, f"fmi3DoStep from t = {t!r}: the FMU {what}", function="fmi3DoStep")
 
     def _check(self, status: int, function: str) -> None:
         """Raise :class:`PlantError` for a status worse than Warning (Discard, Error, Fatal)."""
@@ -226,7 +529,7 @@ class FMUPlant:
             raise self._fail(FMICallException(function=function, status=status))
 
     def close(self) -> None:
-        """Terminate and free the instance (no call after fmi2Fatal) and remove the extracted files."""
+        """Terminate and free the instance (no call after a Fatal status) and remove the extracted files."""
         f = self._fmu
         self._fmu = None
         try:
