@@ -1,6 +1,7 @@
-"""Compile ``plant_src/`` into the FMI 2.0 co-simulation FMU ``fmus/FingerPlant.fmu``.
+"""Compile ``plant_src/`` into the FMI 2.0 co-simulation FMU ``fmus/FingerPlant.fmu``
+(and, with ``--fmi 3`` or ``--fmi both``, the FMI 3.0 one ``fmus/FingerPlant3.fmu``).
 
-``python -m fatcosim.build [--out PATH] [--force] [--cc CC]`` builds the FMU;
+``python -m fatcosim.build [--out PATH] [--force] [--cc CC] [--fmi 2|3|both]`` builds the FMU;
 ``python -m fatcosim.build --regen-reference`` rewrites the cross-check files
 (input, reference result, ReadMe) in ``plant_src/FingerPlant/`` from a fresh build.
 """
@@ -21,7 +22,9 @@ from pathlib import Path
 __all__ = [
     "BuildError",
     "build_fmu",
+    "build_fmu3",
     "ensure_fmu",
+    "ensure_fmu3",
     "fmu_is_stale",
     "regenerate_reference",
     "fmi_headers_dir",
@@ -29,6 +32,7 @@ __all__ = [
     "PLANT_SRC",
     "MODEL_DIR",
     "DEFAULT_FMU",
+    "DEFAULT_FMU3",
     "CFLAGS",
 ]
 
@@ -38,6 +42,11 @@ MODEL_DIR = PLANT_SRC / MODEL_IDENTIFIER
 DEFAULT_FMU = PLANT_SRC.parent / "fmus" / f"{MODEL_IDENTIFIER}.fmu"
 
 C_SOURCES = ("model.c", "fmi2_glue.c")
+#: The FMI 3.0 build: the same model source with its own glue, model and build descriptions.
+DEFAULT_FMU3 = PLANT_SRC.parent / "fmus" / f"{MODEL_IDENTIFIER}3.fmu"
+C_SOURCES3 = ("model.c", "fmi3_glue.c")
+MODEL_DESCRIPTION3 = "modelDescription3.xml"
+BUILD_DESCRIPTION3 = "buildDescription3.xml"
 HEADERS = ("config.h", "model.h")
 CROSS_CHECK_FILES = (
     f"{MODEL_IDENTIFIER}_in.csv",
@@ -91,11 +100,11 @@ def _compiler(cc: str | None) -> list[str]:
     raise BuildError("no C compiler found (set $CC or install cc or gcc)")
 
 
-def _compile(binary: Path, cc: str | None) -> None:
+def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES) -> None:
     command = [
         *_compiler(cc), *CFLAGS,
         "-I", str(fmi_headers_dir()), "-I", str(MODEL_DIR),
-        *(str(MODEL_DIR / f) for f in C_SOURCES),
+        *(str(MODEL_DIR / f) for f in sources),
         "-o", str(binary), "-lm",
     ]
     proc = subprocess.run(command, capture_output=True, text=True)
@@ -183,6 +192,59 @@ def ensure_fmu(path: str | os.PathLike | None = None) -> Path:
     """Return the FMU at ``path`` (default ``fmus/FingerPlant.fmu``), building it first if
     it is missing or stale."""
     return build_fmu(path, force=False)
+
+
+def _platform3() -> tuple[str, str]:
+    """FMI 3.0 platform tuple (binaries/<tuple>/) and shared library suffix of this machine."""
+    from fmpy import platform_tuple
+
+    return platform_tuple, _platform()[1]
+
+
+def build_fmu3(out_path: str | os.PathLike | None = None, *, force: bool = False,
+               cc: str | None = None) -> Path:
+    """Compile ``plant_src/FingerPlant`` with ``fmi3_glue.c`` and pack the FMI 3.0
+    co-simulation FMU (default ``<repo>/fmus/FingerPlant3.fmu``).
+
+    Same model source, compiler flags, staleness rule and atomic replacement as
+    `build_fmu`; the FMU holds ``modelDescription3.xml`` as its ``modelDescription.xml``,
+    the binary under ``binaries/<platform tuple>/`` and ``sources/`` with
+    ``buildDescription3.xml`` as ``buildDescription.xml``.
+
+    Raises
+    ------
+    BuildError
+        The compiler failed.
+    """
+    out = Path(out_path) if out_path is not None else DEFAULT_FMU3
+    if not force and not fmu_is_stale(out):
+        return out
+    binary_dir, suffix = _platform3()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="fatcosim-build3-") as tmp:
+        binary = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
+        _compile(binary, cc, C_SOURCES3)
+        fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
+        os.close(fd)
+        partial = Path(name)
+        try:
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+                zf.write(MODEL_DIR / MODEL_DESCRIPTION3, "modelDescription.xml")
+                zf.write(binary, f"binaries/{binary_dir}/{MODEL_IDENTIFIER}{suffix}")
+                for name in (*C_SOURCES3, *HEADERS):
+                    zf.write(MODEL_DIR / name, f"sources/{name}")
+                zf.write(MODEL_DIR / BUILD_DESCRIPTION3, "sources/buildDescription.xml")
+            os.chmod(partial, 0o644)
+            os.replace(partial, out)
+        finally:
+            partial.unlink(missing_ok=True)
+    return out
+
+
+def ensure_fmu3(path: str | os.PathLike | None = None) -> Path:
+    """Return the FMI 3.0 FMU at ``path`` (default ``fmus/FingerPlant3.fmu``), building it
+    first if it is missing or stale."""
+    return build_fmu3(path, force=False)
 
 
 def read_opt(path: str | os.PathLike) -> dict[str, float]:
@@ -284,16 +346,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cc", default=None, help="C compiler (default $CC, cc, gcc)")
     parser.add_argument("--regen-reference", action="store_true",
                         help="rewrite the cross-check input, reference result and ReadMe")
+    parser.add_argument("--fmi", choices=("2", "3", "both"), default="2",
+                        help=f"FMI version: 2 ({DEFAULT_FMU.name}, default), 3 ({DEFAULT_FMU3.name}) "
+                             "or both (--out then names the FMI 2.0 one)")
     args = parser.parse_args(argv)
     try:
         if args.regen_reference:
             for path in regenerate_reference(cc=args.cc):
                 print(f"wrote {path}")
-        path = build_fmu(args.out, force=args.force, cc=args.cc)
+        paths = []
+        if args.fmi in ("2", "both"):
+            paths.append(build_fmu(args.out, force=args.force, cc=args.cc))
+        if args.fmi in ("3", "both"):
+            paths.append(build_fmu3(args.out if args.fmi == "3" else None, force=args.force,
+                                    cc=args.cc))
     except BuildError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    print(path)
+    for path in paths:
+        print(path)
     return 0
 
 
