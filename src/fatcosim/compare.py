@@ -39,7 +39,6 @@ import os
 import platform
 import shutil
 import subprocess
-import sys
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -338,7 +337,7 @@ def _overlay_plot(path: Path, scenario: str, name: str, t_res: np.ndarray, y_res
     ax.plot(t_res, y_res, color="C0", label="result")
     ax.plot(t_ref, y_ref, "o", color="k", markersize=2.5, label="reference (trace.csv)")
     ax.set_ylabel(name + u)
-    ax.legend(loc="best", fontsize="small")
+    ax.legend(loc="upper right", fontsize="small")
     ax.grid(True)
     with np.errstate(invalid="ignore"):
         d = y_res_grid - y_ref
@@ -351,10 +350,10 @@ def _overlay_plot(path: Path, scenario: str, name: str, t_res: np.ndarray, y_res
     ax_d.axhline(0.0, color="0.5", linewidth=0.8)
     ax_d.set_xlabel("time [s]")
     ax_d.set_ylabel("difference" + u)
-    ax_d.legend(loc="best", fontsize="small")
+    ax_d.legend(loc="upper right", fontsize="small")
     ax_d.grid(True)
     fig.suptitle(f"{scenario}: {name}, result vs reference")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.1, top=0.92, hspace=0.1)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=100)
     return path
@@ -623,11 +622,20 @@ def _save_png(src: Path, dst: Path) -> None:
         im.save(dst, format="PNG", optimize=True)
 
 
-def _image_rms(a: Path, b: Path) -> float | None:
-    """RMS pixel difference of two figures (None if sizes differ)."""
-    from matplotlib.testing.compare import _load_image  # noqa: PLC2701 (same loader as compare_images)
+def _pixels(path: Path) -> np.ndarray:
+    """A PNG's pixels as compare_images sees them: RGB, or RGBA when not opaque."""
+    from PIL import Image
 
-    x, y = _load_image(a), _load_image(b)
+    with Image.open(path) as im:
+        im = im.convert("RGBA")
+        if im.getextrema()[3][0] == 255:
+            im = im.convert("RGB")
+        return np.asarray(im)
+
+
+def _image_rms(a: Path, b: Path) -> float | None:
+    """RMS pixel difference of two figures, 0..255 scale (None if sizes or modes differ)."""
+    x, y = _pixels(a), _pixels(b)
     if x.shape != y.shape:
         return None
     return float(np.sqrt(np.mean((x.astype(float) - y.astype(float)) ** 2)))
