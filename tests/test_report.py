@@ -1,0 +1,223 @@
+"""`fatcosim report`: parallel runs, report.md / summary.json / figures.json, verdicts, exit statuses."""
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from fatcosim.cli import main
+from fatcosim.report import (FigureSpec, claim_bound, collect_files, generate_report, make_figure,
+                             markdown_to_html, verdict)
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper"
+S40K = PAPER / "4.1_ke40k.toml"
+PAPER_GAINS_40K = ROOT / "scenarios" / "paper-gains" / "4.1_ke40k.toml"
+
+
+@pytest.fixture(scope="module")
+def paper_report(tmp_path_factory, plant_fmu):
+    out = tmp_path_factory.mktemp("report")
+    status = generate_report([PAPER], out, jobs=2, fmu=plant_fmu)
+    return out, status
+
+
+def _table_rows(md: str) -> dict[str, list[str]]:
+    rows = {}
+    results = md.split("## Results", 1)[1].split("\n## ", 1)[0]
+    for line in results.splitlines():
+        m = re.match(r"\| `([^`]+)` \|", line)
+        if m:
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+            rows[m.group(1)] = cells
+    return rows
+
+
+def test_paper_folder_exit_0_and_files(paper_report):
+    out, status = paper_report
+    assert status == 0
+    for f in ("report.md", "report.html", "summary.json", "figures/figures.json"):
+        assert (out / f).is_file(), f
+    html = (out / "report.html").read_text()
+    assert "<table>" in html and '<img src="figures/fig04_error.png"' in html
+
+
+def test_one_row_per_scenario_numbers_match_summary_and_metrics(paper_report):
+    out, _ = paper_report
+    md = (out / "report.md").read_text()
+    rows = _table_rows(md)
+    names = sorted(p.stem for p in PAPER.glob("*.toml"))
+    assert sorted(rows) == names
+    summary = json.loads((out / "summary.json").read_text())["scenarios"]
+    assert sorted(summary) == names
+    for name, cells in rows.items():
+        m = summary[name]["metrics"]
+        assert m == json.loads((out / "runs" / name / "metrics.json").read_text())
+        assert m["stable"] is True
+        assert cells[2] == f"{m['max_abs_ef']:.4f}"
+        assert cells[3] == f"{m['rms_ef']:.4f}"
+        assert cells[4] == f"{m['max_abs_ef_contact']:.4f}"
+        assert cells[5] == f"{1e3 * m['max_abs_ey']:.3f}"
+        assert cells[-1].replace("\\|", "|") == summary[name]["verdict"]
+
+
+def test_verdicts_in_the_table(paper_report):
+    out, _ = paper_report
+    rows = _table_rows((out / "report.md").read_text())
+    assert rows["4.1_ke40k"][-1].startswith("agrees (\\|diff\\| <= 0.001 N)")
+    assert "paper claim (max \\|e_f\\| < 0.1 N) holds" in rows["4.1_ke40k"][-1]
+    assert "does not hold" in rows["4.2.3_case3"][-1]
+    assert rows["4.3_norobust_nb3"][-1] == "no reference figure"
+
+
+def test_notes_list_the_differing_rows(paper_report):
+    out, _ = paper_report
+    md = (out / "report.md").read_text()
+    notes = md.split("## Notes on differences")[1].split("\n## ")[0]
+    summary = json.loads((out / "summary.json").read_text())["scenarios"]
+    for name, s in summary.items():
+        big = any(d is not None and abs(d) > 1e-3 for d in (s["diff_max_abs_ef"], s["diff_rms_ef"]))
+        assert (f"`{name}`" in notes) == big, name
+    assert "reproduction.md" in notes
+
+
+def test_paper_cases_typo_section_copied(paper_report):
+    out, _ = paper_report
+    md = (out / "report.md").read_text()
+    assert "### Typo resolutions used" in md
+    assert "-3e5 t + 8.5e4" in md  # (66) resolution, from docs/paper-cases.md
+    assert "| `l1` | 0.045 | m |" in md  # plant parameters from the FMU
+
+
+def test_figure_manifest(paper_report):
+    out, _ = paper_report
+    manifest = json.loads((out / "figures" / "figures.json").read_text())
+    by_id = {f["id"]: f for f in manifest}
+    for f in manifest:
+        assert (out / f["file"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f["caption"].startswith("Paper Fig. ") or f["paper_figure"] is None
+    papers = {f["paper_figure"] for f in manifest}
+    assert papers >= set(range(2, 14))
+    fig4 = by_id["fig04_error"]
+    assert len(fig4["runs"]) == 6 and len(fig4["curves"]) == 6
+    assert fig4["runs"][0] == "4.1.1_kg20k" and fig4["runs"][-1] == "4.1.1_kg120k"
+    assert len(by_id["fig12_error"]["runs"]) == 3
+    assert by_id["fig06_4.2.1_case1_position"]["source"] == "position.png"
+    # every run of Sec. 4 is in some paper figure; only others (e.g. 4.x_sigma_*) get their own
+    in_paper = {r for f in manifest if f["paper_figure"] for r in f["runs"]}
+    for p in PAPER.glob("4.[1-4]*.toml"):
+        assert p.stem in in_paper, p.stem
+    own = {r for f in manifest if f["paper_figure"] is None for r in f["runs"]}
+    assert not own & in_paper
+    if any("sigma" in p.stem for p in PAPER.glob("*.toml")):
+        assert by_id["weights_sigma"]["kind"] == "weights"
+    md = (out / "report.md").read_text()
+    for f in manifest:
+        assert f"]({f['file']})" in md and f["caption"] in md
+
+
+def test_fig4_remade_has_six_lines(paper_report):
+    out, _ = paper_report
+    f = next(f for f in json.loads((out / "figures" / "figures.json").read_text()) if f["id"] == "fig04_error")
+    spec = FigureSpec(f["id"], f["caption"], f["kind"], f["runs"], f["labels"], f["signal"])
+    fig = make_figure(spec, out)
+    labels = [ln.get_label() for ln in fig.axes[0].get_lines() if not ln.get_label().startswith("_")]
+    assert labels == f["labels"] and len(labels) == 6
+
+
+def test_diverged_run_reported_without_numbers(tmp_path, plant_fmu, capsys):
+    text = PAPER_GAINS_40K.read_text()
+    text = re.sub(r'(?m)^name = .*$', 'name = "paper_gains_at_1ms"', text)
+    text = re.sub(r'(?m)^step = .*$', 'step = 1e-3', text)
+    text = re.sub(r'(?m)^output_every = .*$', 'output_every = 1', text)
+    bad = tmp_path / "diverges.toml"
+    bad.write_text(text)
+    out = tmp_path / "out"
+    status = generate_report([bad, S40K], out, jobs=2, fmu=plant_fmu)
+    assert status == 1
+    err = capsys.readouterr().err
+    assert re.search(r"\[\d/2\] paper_gains_at_1ms: diverged at t = ", err)
+    rows = _table_rows((out / "report.md").read_text())
+    cells = rows["paper_gains_at_1ms"]
+    assert cells[-1].startswith("diverged at t = ")
+    assert not re.search(r"\d\.\d{4}", " ".join(cells[2:6] + [cells[8]]))  # no figures for it
+    assert cells[2:6] == ["—"] * 4
+    summary = json.loads((out / "summary.json").read_text())["scenarios"]
+    assert summary["paper_gains_at_1ms"]["metrics"]["stable"] is False
+    # the lone 4.1 runs are in no complete paper figure: their own figures
+    manifest = json.loads((out / "figures" / "figures.json").read_text())
+    assert {f["id"] for f in manifest} >= {"run_paper_gains_at_1ms_force", "run_4.1_ke40k_force"}
+
+    # the same file marked as meant to diverge: exit 0
+    marked = tmp_path / "marked.toml"
+    marked.write_text(text.replace('name = "paper_gains_at_1ms"',
+                                   'name = "paper_gains_at_1ms"\nexpected_diverges = 1'))
+    assert generate_report([marked], tmp_path / "out2", jobs=1, fmu=plant_fmu) == 0
+    rows = _table_rows((tmp_path / "out2" / "report.md").read_text())
+    assert "meant to diverge" in rows["paper_gains_at_1ms"][-1]
+
+
+def test_bad_scenario_exit_2_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(S40K.read_text().replace("k_f = 30.0", "k_f = -3.0"))
+    out = tmp_path / "out"
+    assert main(["report", str(S40K), str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "controller.k_f" in err[0] and str(bad) in err[0]
+    assert not out.exists()  # nothing ran
+
+
+def test_missing_path_and_empty_dir_exit_2(tmp_path, capsys):
+    assert main(["report", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "no such file" in err[0] and "no *.toml" in err[1]
+
+
+def test_duplicate_names_exit_2(tmp_path, capsys):
+    (tmp_path / "a.toml").write_text(S40K.read_text())
+    (tmp_path / "b.toml").write_text(S40K.read_text())
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert "names must differ" in capsys.readouterr().err
+
+
+def test_report_help(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["report", "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: fatcosim report" in out and "--jobs" in out and "exit status" in out
+
+
+def test_collect_files_natural_order():
+    names = [p.stem for p in collect_files([PAPER])]
+    assert names.index("4.1.1_kg20k") < names.index("4.1.1_kg100k")
+    assert len(names) == len(list(PAPER.glob("*.toml"))) >= 18
+
+
+@pytest.mark.parametrize("claim, bound", [("max |e_f| < 0.1 N", 0.1),
+                                          ("less than 0.5 N error for k'_e", 0.5),
+                                          ("abstract: max |e_f| < 0.1 N in every case", 0.1),
+                                          ("excellent tracking", None)])
+def test_claim_bound(claim, bound):
+    assert claim_bound(claim) == bound
+
+
+def test_verdict_rules():
+    base = {"stable": True, "max_abs_ef": 0.0925, "rms_ef": 0.059, "expected_max_abs_ef": 0.092,
+            "expected_rms_ef": 0.059}
+    assert verdict(base, "max |e_f| < 0.1 N") == \
+        "agrees (|diff| <= 0.001 N); paper claim (max |e_f| < 0.1 N) holds"
+    assert verdict({**base, "max_abs_ef": 0.12}, "max |e_f| < 0.1 N") == \
+        "differs by +0.0280 N — see notes; paper claim (max |e_f| < 0.1 N) does not hold"
+    assert verdict({**base, "stable": False, "t_fail": 0.003, "reason": "non-finite torque command"}) == \
+        "diverged at t = 0.003 s: non-finite torque command"
+    assert "did NOT diverge" in verdict({**base, "expected_diverges": 1.0})
+
+
+def test_markdown_to_html_basics():
+    h = markdown_to_html("# T\n\npara `a|b` **bold**\n\n| a | b |\n|---|---|\n| 1 \\| x | 2 |\n\n"
+                         "- item\n- two\n\n![f](figures/x.png)\n\n```\ncode <x>\n```\n")
+    assert "<h1>T</h1>" in h and "<code>a|b</code>" in h and "<strong>bold</strong>" in h
+    assert "<td>1 | x</td>" in h and "<li>two</li>" in h and '<img src="figures/x.png" alt="f">' in h
+    assert "code &lt;x&gt;" in h
