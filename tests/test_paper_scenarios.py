@@ -28,6 +28,8 @@ NAMES = (
        "4.4_robust4_nb3", "4.4_norobust_nb3"]
 )
 PAPER_ONLY = ["4.1_ke40k_at_1ms"]
+# our own cases, not in the paper, 1 ms gain set only (tests/test_sigma.py checks them)
+OWN = ["4.x_sigma_nb3", "4.x_nosigma_nb3"]
 
 ONE_MS_FILES = [ONE_MS / f"{n}.toml" for n in NAMES]
 PAPER_FILES = [PAPER / f"{n}.toml" for n in NAMES + PAPER_ONLY]
@@ -215,7 +217,7 @@ def load(path: Path) -> Scenario:
 
 
 def test_folders_hold_exactly_the_cases():
-    assert sorted(p.stem for p in ONE_MS.glob("*.toml")) == sorted(NAMES)
+    assert sorted(p.stem for p in ONE_MS.glob("*.toml")) == sorted(NAMES + OWN)
     assert sorted(p.stem for p in PAPER.glob("*.toml")) == sorted(NAMES + PAPER_ONLY)
 
 
