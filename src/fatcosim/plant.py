@@ -106,6 +106,10 @@ def _status_name(status: int) -> str:
     return _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
 
 
+def _a(word: str) -> str:
+    return f"an {word}" if word[:1] in "AEIOUaeiou" else f"a {word}"
+
+
 def _mapping(v: Any) -> tuple[str, float, float]:
     """(name, factor, offset) of a ``variables`` entry: a name, a (name, factor[, offset])
     tuple (such as `fatcosim.scenario.PlantVariable`) or a mapping with those keys."""
@@ -251,7 +255,7 @@ class FMUPlant:
         problems = []
         for c in CONTRACT:
             name, factor, offset = self._map[c.name]
-            want = f"a {real} {c.causality} [{c.unit}]"
+            want = f"{_a(real)} {c.causality} [{c.unit}]"
             what = self._describe(c)
             v = self._vars.get(name)
             if v is None:
@@ -259,7 +263,7 @@ class FMUPlant:
                     problems.append(f"{what}: missing (expected {want}, the FMU has no "
                                     f"variable {name!r})")
                 continue
-            have = f"a {v.type} {v.causality}"
+            have = f"{_a(v.type)} {v.causality}"
             unit = self._unit_of(v)
             if v.type != real or v.causality != c.causality:
                 problems.append(f"{what}: expected {want}, the FMU has {have}"
@@ -286,7 +290,7 @@ class FMUPlant:
 
     def _parameter_problem(self, name: str, value) -> str | None:
         fname = self.fmu_parameter_name(name)
-        shown = name if fname == name else f"{name} -> {fname!r}"
+        shown = "parameter " + (name if fname == name else f"{name} -> {fname!r}")
         v = self._vars.get(fname)
         if v is None:
             return f"{shown}: no such variable"
