@@ -571,7 +571,7 @@ def _write_report(out: Path, scenarios, results: dict, manifest: list[dict], wal
     L.append("")
     repro = _docs_dir() / "reproduction.md"
     if repro.is_file():
-        L += ["The explanations, from `docs/reproduction.md` (included as it stands; headings one level down):",
+        L += ["The explanations, from `docs/reproduction.md` (included as it stands; headings two levels down):",
               "", _demote(repro.read_text(), 2).strip(), ""]
     else:
         L += ["The explanations of the differences will be in `docs/reproduction.md` (not written yet).", ""]
