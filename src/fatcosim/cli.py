@@ -70,13 +70,18 @@ def summary_lines(metrics: dict, folder: Path | None = None) -> list[str]:
 
 
 def _cmd_build(args) -> int:
-    from .build import BuildError, build_fmu
+    from .build import BuildError, build_fmu, build_fmu3
     try:
-        path = build_fmu(args.output, force=True)
+        paths = []
+        if args.fmi in ("2", "both"):
+            paths.append(build_fmu(args.output, force=True))
+        if args.fmi in ("3", "both"):
+            paths.append(build_fmu3(args.output if args.fmi == "3" else None, force=True))
     except BuildError as exc:
         print(f"fatcosim build: {exc}", file=sys.stderr)
         return EXIT_BUILD
-    print(f"built {path}")
+    for path in paths:
+        print(f"built {path}")
     return EXIT_OK
 
 
@@ -144,7 +149,11 @@ def build_parser() -> argparse.ArgumentParser:
                                    "when the default FMU is missing or older than plant_src/.",
                        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("-o", "--output", type=Path, default=None, metavar="FMU",
-                   help="where to write the FMU (default: fmus/FingerPlant.fmu)")
+                   help="where to write the FMU (default: fmus/FingerPlant.fmu, with --fmi 3 "
+                        "fmus/FingerPlant3.fmu; with --fmi both it names the FMI 2.0 one)")
+    b.add_argument("--fmi", choices=("2", "3", "both"), default="2",
+                   help="FMI version of the plant FMU: 2 (default; what `fatcosim run` uses), 3 (an FMI 3.0 "
+                        "co-simulation FMU from the same model source, docs/plant-interface.md) or both")
     b.set_defaults(func=_cmd_build)
 
     r = sub.add_parser("run", help="run scenario files and write results and plots",
