@@ -63,6 +63,7 @@ def summary_lines(metrics: dict, folder: Path | None = None) -> list[str]:
              ("max |y - y_d|", _fmt(m["max_abs_ey"], " mm", 1e3, 3)),
              ("steps", f"{m['steps']} of {m['planned_steps']} at h = {m['step']:g} s"),
              ("wall time", f"{m['wall_s']:.2f} s ({m['us_per_step']:.1f} us per step)")]
+    rows += [("plant note", note) for note in m.get("plant_notes") or ()]
     if folder is not None:
         rows.append(("results", str(folder)))
     width = max(len(k) for k, _ in rows)
