@@ -379,35 +379,45 @@ def make_figure(spec: FigureSpec, out: str | Path, t_eval: float | None = 0.15):
     return fig
 
 
-def _render_figures(specs, scenarios, out: Path) -> list[dict]:
-    from .plots import save
-
-    by = {s.name: s for s in scenarios}
+def _render_figures(specs, scenarios, out: Path, stream: TextIO | None = None) -> list[dict]:
+    """Make (or copy) every planned figure; one that fails is left out with a warning line."""
     (out / "figures").mkdir(parents=True, exist_ok=True)
     manifest = []
     for spec in specs:
-        target = out / spec.file
-        if spec.kind == "copy":
-            src = out / "runs" / spec.runs[0] / spec.source
-            if not src.is_file():
-                continue
-            shutil.copyfile(src, target)
-            curves = (["f_e", "f_d", "e_f"] if spec.source == "force.png"
-                      else ["x", "x_e", "x'_e", "x_d", "x_d (5)", "y", "y_d", "e_y"])
-        else:
-            t_eval = by[spec.runs[0]].run.t_eval if spec.signal in ("e_f", "f_e") else None
-            fig = make_figure(spec, out, t_eval=t_eval)
-            if fig is None:
-                continue
-            save(fig, target)
-            curves = [line.get_label() for line in fig.axes[0].get_lines()
-                      if not line.get_label().startswith("_")]
-        manifest.append({"id": spec.id, "file": spec.file, "caption": spec.caption,
-                         "paper_figure": spec.paper_figure, "kind": spec.kind, "signal": spec.signal or None,
-                         "source": spec.source or None, "runs": spec.runs, "labels": spec.labels,
-                         "curves": curves})
+        try:
+            entry = _render_one(spec, scenarios, out)
+        except Exception as exc:  # a figure must not cost the report
+            print(f"warning: figure {spec.id} left out: {type(exc).__name__}: {exc}", file=stream or sys.stderr)
+            continue
+        if entry is not None:
+            manifest.append(entry)
     (out / "figures" / "figures.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest
+
+
+def _render_one(spec: FigureSpec, scenarios, out: Path) -> dict | None:
+    from .plots import save
+
+    by = {s.name: s for s in scenarios}
+    target = out / spec.file
+    if spec.kind == "copy":
+        src = out / "runs" / spec.runs[0] / spec.source
+        if not src.is_file():
+            return None
+        shutil.copyfile(src, target)
+        curves = (["f_e", "f_d", "e_f"] if spec.source == "force.png"
+                  else ["x", "x_e", "x'_e", "x_d", "x_d (5)", "y", "y_d", "e_y"])
+    else:
+        t_eval = by[spec.runs[0]].run.t_eval if spec.signal in ("e_f", "f_e") else None
+        fig = make_figure(spec, out, t_eval=t_eval)
+        if fig is None:
+            return None
+        save(fig, target)
+        curves = [line.get_label() for line in fig.axes[0].get_lines()
+                  if not line.get_label().startswith("_")]
+    return {"id": spec.id, "file": spec.file, "caption": spec.caption,
+            "paper_figure": spec.paper_figure, "kind": spec.kind, "signal": spec.signal or None,
+            "source": spec.source or None, "runs": spec.runs, "labels": spec.labels, "curves": curves}
 
 
 # --------------------------------------------------------------------------- included docs
@@ -779,7 +789,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
             print("interrupted: no report written", file=stream)
             return EXIT_FAILED
     specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
-    manifest = _render_figures(specs, scenarios, out)
+    manifest = _render_figures(specs, scenarios, out, stream)
     wall = time.perf_counter() - t_start
     text = _write_report(out, scenarios, results, manifest, wall, started, default_fmu, [str(p) for p in paths])
     (out / "report.html").write_text(markdown_to_html(text))
