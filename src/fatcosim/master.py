@@ -107,7 +107,8 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
                     reason = f"position error exceeds run.max_position_error = {max_pos:g} m"
             x_e = m[ix_e] if ix_e is not None else math.nan
             k_e = m[ik_e] if ik_e is not None else math.nan
-            w_norm, w6_norm = weights.norm(), weights.stiffness_norm()
+            # the weights are zero until contact and integrate only in contact
+            w_norm, w6_norm = (weights.norm(), weights.stiffness_norm()) if ctl.contact else (0.0, 0.0)
             append_row((t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
                       ctl.x_d, ctl.y_d, ctl.f_d, ctl.e_f, m[5] - ctl.y_d, ctl.xr_dot, ctl.yr_dot,
                       ctl.z_x, ctl.z_y, ctl.omega_sum, w_norm, w6_norm, tau1, tau2, float(ctl.contact)))
