@@ -85,3 +85,11 @@ def test_divergence_exit_1_results_kept(tmp_path, capsys):
     assert m["stable"] is False and m["t_fail"] <= 0.005 and m["reason"]
     assert len(read_csv(folder / "result.csv")["time"]) == m["steps"] + 1
     assert (folder / "force.png").exists()
+
+
+def test_every_file_checked_before_anything_runs(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(Path(S40K).read_text().replace('variant = "constant_stiffness"', 'variant = "bogus"'))
+    assert main(["run", S40K, str(bad), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "bad.toml: controller.variant" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

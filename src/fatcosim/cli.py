@@ -87,28 +87,35 @@ def _cmd_build(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .build import BuildError
+    from .build import BuildError, ensure_fmu, fmu_is_stale
     from .master import run_scenario
     from .plant import PlantError
     from .results import save_run
     from .scenario import ScenarioError, load_scenario
 
-    status = EXIT_OK
+    # every file is checked before anything runs
+    scenarios = []
     for file in args.scenario:
         try:
-            scenario = load_scenario(file, args.set or ())
+            scenarios.append(load_scenario(file, args.set or ()))
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_INPUT
+    if any(s.plant.fmu is None for s in scenarios) and fmu_is_stale():
+        print("building the plant FMU from plant_src/ ...", file=sys.stderr)
+        try:
+            print(f"built {ensure_fmu()}", file=sys.stderr)
+        except BuildError as exc:
+            print(f"error: building the plant FMU failed: {exc}", file=sys.stderr)
+            return EXIT_BUILD
+    status = EXIT_OK
+    for scenario in scenarios:
         progress = None if args.quiet else ProgressPrinter(scenario.name)
         try:
             result = run_scenario(scenario, progress=progress)
         except PlantError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_INPUT
-        except BuildError as exc:
-            print(f"error: building the plant FMU failed: {exc}", file=sys.stderr)
-            return EXIT_BUILD
         folder = save_run(result, scenario, args.out, plots=not args.no_plots)
         print("\n".join(summary_lines(result.metrics, folder)))
         if not result.stable:
