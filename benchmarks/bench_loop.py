@@ -94,8 +94,9 @@ def main(argv=None) -> int:
 
         # a closed-loop measurement trace for the controller alone
         trace = run_scenario(scen, fmu=fmu_path).columns
-        meas = list(zip(*(trace[n] for n in CONTRACT_OUTPUTS)))
-        times = trace["time"]
+        # Python floats, as the master passes them (numpy scalars would be slower)
+        meas = list(zip(*(trace[n].tolist() for n in CONTRACT_OUTPUTS)))
+        times = trace["time"].tolist()
 
         def controller_only():
             ctl = make_controller(scen)

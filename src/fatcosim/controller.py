@@ -68,6 +68,13 @@ class FATController:
         self.free_x = FreeSpaceAxis(c.M_d[0], c.B_d[0], c.K_d[0], c.free_space_root[0])
         self.free_y = FreeSpaceAxis(c.M_d[1], c.B_d[1], c.K_d[1], c.free_space_root[1])
         self.l1, self.l2 = c.kinematics.l1, c.kinematics.l2
+        # constants of the hot path, looked up once
+        self._eval_x_d, self._eval_y_d, self._eval_f_d = x_d.eval, y_d.eval, f_d.eval
+        self._b_d, self._k_d, self._k_f = c.B_d[0], c.K_d[0], c.k_f
+        self._k_e_guess, self._x_e_guess = c.k_e_guess, c.x_e_guess
+        self._robust = (c.robust.delta, c.robust.function, c.robust.delta_ef)
+        self._gains_x = tuple(g[0] for g in (c.K, c.K1, c.K2, c.K3, c.dz))
+        self._gains_y = tuple(g[1] for g in (c.K, c.K1, c.K2, c.K3, c.dz))
         self.contact = False
         self.t_contact: float | None = None
         self._xr_dot_prev: float | None = None
@@ -93,18 +100,17 @@ class FATController:
 
     def _contact_x(self, t: float, x: float, f_e: float) -> tuple[float, float]:
         """Reference velocity and acceleration of x in contact; advances the weights."""
-        c = self.config
-        b_d, k_d, k_e_guess = c.B_d[0], c.K_d[0], c.k_e_guess
-        f_d, fd_dot, _ = self.refs[2].eval(t)
+        b_d, k_d, k_e_guess = self._b_d, self._k_d, self._k_e_guess
+        f_d, fd_dot, _ = self._eval_f_d(t)
         e_f = f_e - f_d
         z = self.basis(t)
         w = self.weights
         omega_lin, self._omega6 = w.compensators(z, e_f)
         self._omega5 = desired_force_compensator(f_d, fd_dot, b_d, k_d, k_e_guess)
-        r = c.robust
-        self._omega_rob = robust_compensator(e_f, r.delta, r.function, r.delta_ef, k_e_guess)
+        delta, function, delta_ef = self._robust
+        self._omega_rob = robust_compensator(e_f, delta, function, delta_ef, k_e_guess)
         self.omega_sum = omega_lin + self._omega5 + self._omega6 + self._omega_rob
-        xr_dot = contact_reference_velocity(x, c.x_e_guess, self.omega_sum, e_f, b_d, k_d, c.k_f)
+        xr_dot = contact_reference_velocity(x, self._x_e_guess, self.omega_sum, e_f, b_d, k_d, self._k_f)
         # xr_ddot only enters rho of (57): backward difference, 0 on the first contact sample
         prev = self._xr_dot_prev
         xr_ddot = 0.0 if prev is None else (xr_dot - prev) / self.h
@@ -129,12 +135,11 @@ class FATController:
         tau1, tau2 : float
             Joint torques [N m] to hold until the next sample.
         """
-        c = self.config
         q1, q2, _, _, x, y, vx, vy, f_e = m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
         if not self.contact and f_e > 0.0:
             self.contact, self.t_contact = True, t
-        x_d, xd_dot, xd_ddot = self.refs[0].eval(t)
-        y_d, yd_dot, yd_ddot = self.refs[1].eval(t)
+        x_d, xd_dot, xd_ddot = self._eval_x_d(t)
+        y_d, yd_dot, yd_ddot = self._eval_y_d(t)
         # y: free-space impedance always; no force is controlled along y (K_f,y = 0)
         yr_dot, yr_ddot = self.free_y.reference(y - y_d, vy - yd_dot, yd_dot, yd_ddot, 0.0, self.h)
         if self.contact:
@@ -148,10 +153,11 @@ class FATController:
         xr_ddot_norm = math.hypot(xr_ddot, yr_ddot)
         x_dot_norm = math.hypot(vx, vy)
         xr_dot_norm = math.hypot(xr_dot, yr_dot)
-        K, K1, K2, K3, dz = c.K, c.K1, c.K2, c.K3, c.dz
+        K, K1, K2, K3, dz = self._gains_x
         # (57), F_e = [f_e, 0]
-        fx = control_force(z_x, f_e, K[0], K1[0], K2[0], K3[0], dz[0], xr_ddot_norm, x_dot_norm, xr_dot_norm)
-        fy = control_force(z_y, 0.0, K[1], K1[1], K2[1], K3[1], dz[1], xr_ddot_norm, x_dot_norm, xr_dot_norm)
+        fx = control_force(z_x, f_e, K, K1, K2, K3, dz, xr_ddot_norm, x_dot_norm, xr_dot_norm)
+        K, K1, K2, K3, dz = self._gains_y
+        fy = control_force(z_y, 0.0, K, K1, K2, K3, dz, xr_ddot_norm, x_dot_norm, xr_dot_norm)
         self.x_d, self.y_d = x_d, y_d
         self.xr_dot, self.yr_dot, self.xr_ddot, self.yr_ddot = xr_dot, yr_dot, xr_ddot, yr_ddot
         self.z_x, self.z_y, self.fx, self.fy = z_x, z_y, fx, fy
