@@ -33,8 +33,8 @@ def test_fmu_contents(plant_fmu):
     assert names == {
         "modelDescription.xml",
         "binaries/linux64/FingerPlant.so",
-        "sources/model.c", "sources/fmi2_glue.c", "sources/config.h", "sources/model.h",
-        "sources/buildDescription.xml",
+        "sources/model.c", "sources/fmu_common.c", "sources/fmi2_glue.c", "sources/config.h",
+        "sources/model.h", "sources/fmu_common.h", "sources/buildDescription.xml",
         "documentation/FingerPlant_in.csv", "documentation/FingerPlant_ref.csv",
         "documentation/FingerPlant_ref.opt", "documentation/ReadMe.md",
     }
@@ -158,9 +158,9 @@ def test_build_description_is_valid(plant_fmu):
 
     configs = read_build_description(str(plant_fmu), validate=True)
     assert [c.modelIdentifier for c in configs] == ["FingerPlant"]
-    assert configs[0].sourceFileSets[0].sourceFiles == ["model.c", "fmi2_glue.c"]
+    assert configs[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c"]
     md = read_model_description(str(plant_fmu))
-    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["model.c", "fmi2_glue.c"]
+    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c"]
 
 
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is needed by fmpy's build")

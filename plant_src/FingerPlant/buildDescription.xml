@@ -3,6 +3,7 @@
   <BuildConfiguration modelIdentifier="FingerPlant" description="FMI 2.0 co-simulation, C99; the FMI 2.0 headers (fmi2Functions.h and friends) are taken from the importing tool">
     <SourceFileSet language="C99" compilerOptions="-Wall -Wextra -Werror -fvisibility=hidden">
       <SourceFile name="model.c"/>
+      <SourceFile name="fmu_common.c"/>
       <SourceFile name="fmi2_glue.c"/>
     </SourceFileSet>
     <Library name="m" description="C math library (libm), needed on Linux"/>

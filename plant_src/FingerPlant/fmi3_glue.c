@@ -1,29 +1,15 @@
-/* FMI 3.0 co-simulation layer: instance lifecycle, state machine, logging,
-   argument checks, FMU state. The physics lives in model.c, shared with
-   fmi2_glue.c. Model Exchange, Scheduled Execution, event mode, clocks and
-   configuration mode are not provided: their functions exist (an importer
-   may look them all up) and return fmi3Error. */
+/* FMI 3.0 co-simulation layer: the fmi3* functions, their arguments, status
+   and allowed states. The instance, logging, checks and FMU states live in
+   fmu_common.c (shared with fmi2_glue.c), the physics in model.c. Model
+   Exchange, Scheduled Execution, event mode, clocks and configuration mode are
+   not provided: their functions exist (an importer may look them all up) and
+   return fmi3Error. */
 
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <string.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "fmi3Functions.h"
-#include "model.h"
-
-/* The states this FMU can be in. doStep is synchronous and an error leaves
-   the instance as it was, so event, configuration and error states are never
-   entered. */
-typedef enum {
-    Instantiated = 1 << 0,
-    InitializationMode = 1 << 1,
-    StepMode = 1 << 2,
-    Terminated = 1 << 3
-} FmiState;
-
-#define ALL_STATES (Instantiated | InitializationMode | StepMode | Terminated)
+#include "fmu_common.h"
 
 #define MASK_fmi3SetDebugLogging ALL_STATES
 #define MASK_fmi3FreeInstance ALL_STATES
@@ -40,84 +26,24 @@ typedef enum {
 /* the independent variable "time" of modelDescription3.xml */
 #define VR_TIME 0u
 
+#define SAVED_STATE_MAGIC 0x46504c33u /* "FPL3" */
+
 typedef struct {
-    char *name;
-    fmi3InstanceEnvironment env;
     fmi3LogMessageCallback logger;
-    int log_events, log_errors, log_all;
-    FmiState state;
-    ModelData m;
+    fmi3InstanceEnvironment env;
+} Logger;
+
+typedef struct {
+    FmuInstance fmu;
+    Logger log;
 } Instance;
 
-#define SAVED_STATE_MAGIC 0x46504c33u /* "FPL3" */
-#define SAVED_STATE_VERSION 1u
-
-/* An FMU state, also its serialized form (same platform and build only). */
-typedef struct {
-    unsigned magic, version, size;
-    FmiState state;
-    ModelData m;
-} SavedState;
-
-#define ERRLEN 512
-
-/* ---------------------------------------------------------------- logging */
-
-static int *category_flag(Instance *inst, const char *category) {
-    if (strcmp(category, "logEvents") == 0) return &inst->log_events;
-    if (strcmp(category, "logStatusError") == 0) return &inst->log_errors;
-    if (strcmp(category, "logAll") == 0) return &inst->log_all;
-    return NULL;
-}
-
-/* FMI 3 passes the message as a plain string; '%' is kept out all the same,
-   as in fmi2_glue.c, so a logger that formats it cannot be misled. */
-static void log_message(Instance *inst, fmi3Status status, const char *category,
-                        const char *fmt, ...) {
-    char msg[ERRLEN + 128];
-    int *flag = category_flag(inst, category);
-    va_list args;
-    char *p;
-    if (!inst->logger || !flag || !*flag) return;
-    va_start(args, fmt);
-    vsnprintf(msg, sizeof(msg), fmt, args);
-    va_end(args);
-    for (p = msg; *p; p++)
-        if (*p == '%') *p = '?';
-    inst->logger(inst->env, status, category, msg);
-}
-
-#define LOG_ERROR(...) log_message(inst, fmi3Error, "logStatusError", __VA_ARGS__)
-#define LOG_EVENT(...) log_message(inst, fmi3OK, "logEvents", __VA_ARGS__)
-
-static const char *state_name(FmiState s) {
-    switch (s) {
-    case Instantiated: return "Instantiated";
-    case InitializationMode: return "InitializationMode";
-    case StepMode: return "StepMode";
-    case Terminated: return "Terminated";
-    default: return "?";
-    }
-}
-
-/* ---------------------------------------------------------------- checks */
-
-static int allowed(Instance *inst, int mask, const char *function) {
-    if (!inst) return 0;
-    if (!(inst->state & mask)) {
-        log_message(inst, fmi3Error, "logStatusError",
-                    "%s: Illegal call sequence (the instance is in state %s).", function,
-                    state_name(inst->state));
-        return 0;
-    }
-    log_message(inst, fmi3OK, "logAll", "%s", function);
-    return 1;
-}
+#define STATUS(S) ((S) == MODEL_OK ? fmi3OK : fmi3Error)
 
 #define ENTER_MASK(F, MASK)                                                                        \
-    Instance *inst = (Instance *)instance;                                                         \
+    FmuInstance *inst = (FmuInstance *)instance;                                                   \
     static const char *const fname = #F;                                                           \
-    if (!allowed(inst, MASK, fname)) return fmi3Error
+    if (!fmu_allowed(inst, MASK, fname)) return fmi3Error
 
 #define ENTER(F) ENTER_MASK(F, MASK_##F)
 
@@ -144,6 +70,13 @@ static int allowed(Instance *inst, int mask, const char *function) {
     LOG_ERROR("%s: Not provided (" WHY ").", fname);                                               \
     return fmi3Error
 
+static void log_fmi3(const void *env, const char *instance_name, int error, const char *category,
+                     const char *message) {
+    const Logger *log = (const Logger *)env;
+    (void)instance_name;
+    log->logger(log->env, error ? fmi3Error : fmi3OK, category, message);
+}
+
 /* The FMI 3 type of a value reference, NULL if there is no such variable. */
 static const char *fmi3_type(unsigned vr) {
     if (vr == VR_TIME) return "Float64";
@@ -153,7 +86,7 @@ static const char *fmi3_type(unsigned vr) {
     return NULL;
 }
 
-static fmi3Status check_vrs(Instance *inst, const char *fname, const fmi3ValueReference vr[],
+static fmi3Status check_vrs(FmuInstance *inst, const char *fname, const fmi3ValueReference vr[],
                             size_t nvr, const char *type) {
     char buf[32];
     size_t i;
@@ -174,26 +107,18 @@ static fmi3Status check_vrs(Instance *inst, const char *fname, const fmi3ValueRe
     return fmi3OK;
 }
 
-/* Every value is checked before any is written, so a refused call changes nothing. */
-static fmi3Status check_set(Instance *inst, const char *fname, fmi3ValueReference vr,
-                            VarType type, double value) {
-    char err[ERRLEN];
-    int writable = (inst->state & (Instantiated | InitializationMode)) != 0;
+/* check_vrs has let time through only as a Float64. */
+static ModelStatus check_set(FmuInstance *inst, const char *fname, fmi3ValueReference vr,
+                             VarType type, double value) {
     if (vr == VR_TIME) {
         LOG_ERROR("%s: Variable time is the independent variable and cannot be set.", fname);
-        return fmi3Error;
+        return MODEL_ERROR;
     }
-    if (model_check_set(vr, type, value, writable, err, sizeof(err))) {
-        LOG_ERROR("%s: %s", fname, err);
-        return fmi3Error;
-    }
-    return fmi3OK;
+    return fmu_check_set(inst, fname, vr, type, value);
 }
 
-/* In initialization mode the outputs follow the parameters set so far. */
-static void refresh_initial_outputs(Instance *inst) {
-    if (inst->state == InitializationMode && !model_check_parameters(&inst->m, NULL, 0))
-        model_start(&inst->m, NULL, 0);
+static double get_float64(const ModelData *m, unsigned vr) {
+    return vr == VR_TIME ? m->time : model_get_real(m, vr);
 }
 
 /* ---------------------------------------------------------------- common functions */
@@ -202,26 +127,9 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    size_t i;
     ENTER(fmi3SetDebugLogging);
-    if (nCategories == 0) {
-        inst->log_events = inst->log_errors = inst->log_all = loggingOn != fmi3False;
-        return fmi3OK;
-    }
-    CHECK_PTR(categories)
-    for (i = 0; i < nCategories; i++) {
-        if (!categories[i]) {
-            LOG_ERROR("%s: Invalid argument categories[%lu] = NULL.", fname, (unsigned long)i);
-            return fmi3Error;
-        }
-        if (!category_flag(inst, categories[i])) {
-            LOG_ERROR("%s: Unknown log category (argument categories[%lu]); this FMU has"
-                      " logEvents, logStatusError and logAll.", fname, (unsigned long)i);
-            return fmi3Error;
-        }
-    }
-    for (i = 0; i < nCategories; i++) *category_flag(inst, categories[i]) = loggingOn != fmi3False;
-    return fmi3OK;
+    return STATUS(fmu_set_debug_logging(inst, fname, loggingOn != fmi3False, nCategories,
+                                        categories));
 }
 
 static void instantiate_error(fmi3LogMessageCallback logger, fmi3InstanceEnvironment env,
@@ -259,8 +167,8 @@ fmi3Instance fmi3InstantiateCoSimulation(
     fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
     size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
+    const FmuVersion version = {"StepMode", "FMUState", SAVED_STATE_MAGIC, 1};
     Instance *inst;
-    size_t len;
     (void)resourcePath, (void)visible, (void)earlyReturnAllowed, (void)intermediateUpdate,
         (void)requiredIntermediateVariables;
     if (!instanceName || !*instanceName) {
@@ -287,30 +195,23 @@ fmi3Instance fmi3InstantiateCoSimulation(
                           " variables (nRequiredIntermediateVariables must be 0).");
         return NULL;
     }
-    inst = (Instance *)calloc(1, sizeof(Instance));
-    len = strlen(instanceName) + 1;
-    if (inst) inst->name = (char *)malloc(len);
-    if (!inst || !inst->name) {
-        free(inst);
+    inst = (Instance *)fmu_instantiate(sizeof(Instance), instanceName, loggingOn != fmi3False,
+                                       &version, calloc, free);
+    if (!inst) {
         instantiate_error(logMessage, instanceEnvironment,
                           "fmi3InstantiateCoSimulation: Out of memory.");
         return NULL;
     }
-    memcpy(inst->name, instanceName, len);
-    inst->env = instanceEnvironment;
-    inst->logger = logMessage;
-    inst->log_errors = 1; /* errors are reported unless switched off by fmi3SetDebugLogging */
-    inst->log_events = inst->log_all = loggingOn != fmi3False;
-    inst->state = Instantiated;
-    model_defaults(&inst->m);
+    inst->log.logger = logMessage;
+    inst->log.env = instanceEnvironment;
+    inst->fmu.logger = logMessage ? log_fmi3 : NULL;
+    inst->fmu.logger_env = &inst->log;
     return inst;
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, MASK_fmi3FreeInstance, "fmi3FreeInstance")) return;
-    free(inst->name);
-    free(inst);
+    FmuInstance *inst = (FmuInstance *)instance;
+    if (fmu_allowed(inst, MASK_fmi3FreeInstance, "fmi3FreeInstance")) fmu_free_instance(inst);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
@@ -318,28 +219,14 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     ENTER(fmi3EnterInitializationMode);
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
-    if (!isfinite(startTime)) {
-        LOG_ERROR("%s: startTime must be finite but was %g.", fname, startTime);
-        return fmi3Error;
-    }
-    inst->m.time = startTime;
+    if (fmu_set_start_time(inst, fname, startTime)) return fmi3Error;
     inst->state = InitializationMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    char err[ERRLEN];
     ENTER(fmi3ExitInitializationMode);
-    if (model_check_parameters(&inst->m, err, sizeof(err)) ||
-        model_start(&inst->m, err, sizeof(err))) {
-        LOG_ERROR("%s: %s", fname, err);
-        return fmi3Error;
-    }
-    inst->state = StepMode;
-    LOG_EVENT("%s: t = %g, q1 = %.9g rad, q2 = %.9g rad, tip (%.9g, %.9g) m, f_e = %g N.", fname,
-              inst->m.time, inst->m.s[0], inst->m.s[1], inst->m.out_x, inst->m.out_y,
-              inst->m.out_f_e);
-    return fmi3OK;
+    return STATUS(fmu_exit_initialization_mode(inst, fname));
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
@@ -355,86 +242,52 @@ fmi3Status fmi3Terminate(fmi3Instance instance) {
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
     ENTER(fmi3Reset);
-    model_defaults(&inst->m);
-    inst->state = Instantiated;
+    fmu_reset(inst);
     return fmi3OK;
 }
 
 /* ---------------------------------------------------------------- get / set */
 
-fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3GetFloat64, MASK_GET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Float64")) return fmi3Error;
-    refresh_initial_outputs(inst);
-    for (i = 0; i < nValueReferences; i++)
-        values[i] = valueReferences[i] == VR_TIME ? inst->m.time
-                                                  : model_get_real(&inst->m, valueReferences[i]);
-    return fmi3OK;
-}
+#define AS_IS(X) (X)
+#define TO_FMI3_BOOLEAN(X) ((X) ? fmi3True : fmi3False)
+#define FROM_FMI3_BOOLEAN(X) ((X) != fmi3False)
 
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3GetInt32, MASK_GET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Int32")) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        values[i] = model_get_integer(&inst->m, valueReferences[i]);
-    return fmi3OK;
-}
+/* One getter and one setter per type with variables; NAME is its FMI 3 type,
+   CONV converts a value between FMI and model. */
+#define GETTER(F, T, NAME, TYPE, GET, CONV)                                                        \
+    fmi3Status F(fmi3Instance instance, const fmi3ValueReference valueReferences[],                \
+                 size_t nValueReferences, T values[], size_t nValues) {                            \
+        size_t i;                                                                                  \
+        ENTER_MASK(F, MASK_GET);                                                                   \
+        CHECK_ARRAYS(values)                                                                       \
+        if (check_vrs(inst, fname, valueReferences, nValueReferences, NAME)) return fmi3Error;     \
+        if (TYPE == TYPE_REAL) fmu_refresh_initial_outputs(inst);                                  \
+        for (i = 0; i < nValueReferences; i++)                                                     \
+            values[i] = CONV(GET(&inst->m, valueReferences[i]));                                   \
+        return fmi3OK;                                                                             \
+    }
 
-fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, fmi3Boolean values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3GetBoolean, MASK_GET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Boolean")) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        values[i] = model_get_boolean(&inst->m, valueReferences[i]) ? fmi3True : fmi3False;
-    return fmi3OK;
-}
+/* Every value is checked before any is written, so a refused call changes nothing. */
+#define SETTER(F, T, NAME, TYPE, SET, CONV)                                                        \
+    fmi3Status F(fmi3Instance instance, const fmi3ValueReference valueReferences[],                \
+                 size_t nValueReferences, const T values[], size_t nValues) {                      \
+        size_t i;                                                                                  \
+        ENTER_MASK(F, MASK_SET);                                                                   \
+        CHECK_ARRAYS(values)                                                                       \
+        if (check_vrs(inst, fname, valueReferences, nValueReferences, NAME)) return fmi3Error;     \
+        for (i = 0; i < nValueReferences; i++)                                                     \
+            if (check_set(inst, fname, valueReferences[i], TYPE, CONV(values[i])))                 \
+                return fmi3Error;                                                                  \
+        for (i = 0; i < nValueReferences; i++) SET(&inst->m, valueReferences[i], CONV(values[i])); \
+        return fmi3OK;                                                                             \
+    }
 
-fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3SetFloat64, MASK_SET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Float64")) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        if (check_set(inst, fname, valueReferences[i], TYPE_REAL, values[i])) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++) model_set_real(&inst->m, valueReferences[i], values[i]);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3SetInt32, MASK_SET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Int32")) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        if (check_set(inst, fname, valueReferences[i], TYPE_INTEGER, values[i])) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        model_set_integer(&inst->m, valueReferences[i], values[i]);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, const fmi3Boolean values[], size_t nValues) {
-    size_t i;
-    ENTER_MASK(fmi3SetBoolean, MASK_SET);
-    CHECK_ARRAYS(values)
-    if (check_vrs(inst, fname, valueReferences, nValueReferences, "Boolean")) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        if (check_set(inst, fname, valueReferences[i], TYPE_BOOLEAN, values[i] != fmi3False))
-            return fmi3Error;
-    for (i = 0; i < nValueReferences; i++)
-        model_set_boolean(&inst->m, valueReferences[i], values[i] != fmi3False);
-    return fmi3OK;
-}
+GETTER(fmi3GetFloat64, fmi3Float64, "Float64", TYPE_REAL, get_float64, AS_IS)
+GETTER(fmi3GetInt32, fmi3Int32, "Int32", TYPE_INTEGER, model_get_integer, AS_IS)
+GETTER(fmi3GetBoolean, fmi3Boolean, "Boolean", TYPE_BOOLEAN, model_get_boolean, TO_FMI3_BOOLEAN)
+SETTER(fmi3SetFloat64, fmi3Float64, "Float64", TYPE_REAL, model_set_real, AS_IS)
+SETTER(fmi3SetInt32, fmi3Int32, "Int32", TYPE_INTEGER, model_set_integer, AS_IS)
+SETTER(fmi3SetBoolean, fmi3Boolean, "Boolean", TYPE_BOOLEAN, model_set_boolean, FROM_FMI3_BOOLEAN)
 
 /* Types this FMU has no variable of: every value reference is refused (none for nvr = 0). */
 #define NO_VARIABLES_OF_TYPE(F, TYPE, MASK, VALUES_DECL)                                           \
@@ -484,56 +337,22 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
 
 /* ---------------------------------------------------------------- FMU state */
 
-static int valid_saved_state(const SavedState *s) {
-    return s->magic == SAVED_STATE_MAGIC && s->version == SAVED_STATE_VERSION &&
-           s->size == sizeof(SavedState) && (s->state & ALL_STATES) &&
-           !(s->state & (s->state - 1));
-}
-
-static SavedState *new_saved_state(fmi3FMUState *FMUState) {
-    if (!*FMUState) *FMUState = calloc(1, sizeof(SavedState));
-    return (SavedState *)*FMUState;
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    SavedState *s;
     ENTER_MASK(fmi3GetFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    if (*FMUState && !valid_saved_state((const SavedState *)*FMUState)) {
-        LOG_ERROR("%s: *FMUState was not made by this FMU (pass NULL for a new one).", fname);
-        return fmi3Error;
-    }
-    s = new_saved_state(FMUState);
-    if (!s) {
-        LOG_ERROR("%s: Out of memory.", fname);
-        return fmi3Error;
-    }
-    s->magic = SAVED_STATE_MAGIC;
-    s->version = SAVED_STATE_VERSION;
-    s->size = sizeof(SavedState);
-    s->state = inst->state;
-    memcpy(&s->m, &inst->m, sizeof(ModelData));
-    return fmi3OK;
+    return STATUS(fmu_get_state(inst, fname, FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    const SavedState *s = (const SavedState *)FMUState;
     ENTER_MASK(fmi3SetFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    if (!valid_saved_state(s)) {
-        LOG_ERROR("%s: FMUState was not made by this FMU.", fname);
-        return fmi3Error;
-    }
-    inst->state = s->state;
-    memcpy(&inst->m, &s->m, sizeof(ModelData));
-    return fmi3OK;
+    return STATUS(fmu_set_state(inst, fname, FMUState));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     ENTER_MASK(fmi3FreeFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    free(*FMUState);
-    *FMUState = NULL;
+    fmu_free_state(inst, FMUState);
     return fmi3OK;
 }
 
@@ -541,7 +360,7 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
     ENTER_MASK(fmi3SerializedFMUStateSize, MASK_STATE);
     CHECK_PTR(FMUState)
     CHECK_PTR(size)
-    *size = sizeof(SavedState);
+    *size = fmu_serialized_state_size();
     return fmi3OK;
 }
 
@@ -550,46 +369,15 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
     ENTER_MASK(fmi3SerializeFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
     CHECK_PTR(serializedState)
-    if (!valid_saved_state((const SavedState *)FMUState)) {
-        LOG_ERROR("%s: FMUState was not made by this FMU.", fname);
-        return fmi3Error;
-    }
-    if (size < sizeof(SavedState)) {
-        LOG_ERROR("%s: size = %lu is too small, a serialized state needs %lu bytes.", fname,
-                  (unsigned long)size, (unsigned long)sizeof(SavedState));
-        return fmi3Error;
-    }
-    memcpy(serializedState, FMUState, sizeof(SavedState));
-    return fmi3OK;
+    return STATUS(fmu_serialize_state(inst, fname, FMUState, serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
                                    size_t size, fmi3FMUState *FMUState) {
-    SavedState copy, *s;
     ENTER_MASK(fmi3DeserializeFMUState, MASK_STATE);
     CHECK_PTR(serializedState)
     CHECK_PTR(FMUState)
-    if (size != sizeof(SavedState)) {
-        LOG_ERROR("%s: size = %lu, but a serialized state of this FMU has %lu bytes.", fname,
-                  (unsigned long)size, (unsigned long)sizeof(SavedState));
-        return fmi3Error;
-    }
-    memcpy(&copy, serializedState, sizeof(SavedState));
-    if (!valid_saved_state(&copy)) {
-        LOG_ERROR("%s: The bytes are not a state serialized by this FMU.", fname);
-        return fmi3Error;
-    }
-    if (*FMUState && !valid_saved_state((const SavedState *)*FMUState)) {
-        LOG_ERROR("%s: *FMUState was not made by this FMU (pass NULL for a new one).", fname);
-        return fmi3Error;
-    }
-    s = new_saved_state(FMUState);
-    if (!s) {
-        LOG_ERROR("%s: Out of memory.", fname);
-        return fmi3Error;
-    }
-    memcpy(s, &copy, sizeof(SavedState));
-    return fmi3OK;
+    return STATUS(fmu_deserialize_state(inst, fname, serializedState, size, FMUState));
 }
 
 /* ---------------------------------------------------------------- co-simulation */
@@ -599,9 +387,6 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
                       fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
-    char err[ERRLEN];
-    const double h = communicationStepSize, t = currentCommunicationPoint;
-    int was_in_contact;
     ENTER(fmi3DoStep);
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK_PTR(eventHandlingNeeded)
@@ -612,27 +397,9 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = inst->m.time;
-    if (!(h > 0.0) || !isfinite(h)) {
-        LOG_ERROR("%s: Communication step size must be > 0 but was %g.", fname, h);
+    if (fmu_do_step(inst, fname, currentCommunicationPoint, communicationStepSize))
         return fmi3Error;
-    }
-    if (!(fabs(t - inst->m.time) <= 1e-12 * fmax(1.0, fabs(inst->m.time)))) {
-        LOG_ERROR("%s: currentCommunicationPoint = %.17g does not match the FMU's time %.17g.",
-                  fname, t, inst->m.time);
-        return fmi3Error;
-    }
-    if (model_advance(&inst->m, h, err, sizeof(err))) {
-        LOG_ERROR("%s: %s", fname, err);
-        return fmi3Error;
-    }
-    was_in_contact = inst->m.in_contact;
-    inst->m.time = t + h;
-    model_outputs(&inst->m);
     *lastSuccessfulTime = inst->m.time;
-    if (inst->m.in_contact != was_in_contact)
-        LOG_EVENT("%s: Contact %s at t = %.17g (x = %.9g m, x_e = %.9g m).", fname,
-                  inst->m.in_contact ? "begins" : "ends", inst->m.time, inst->m.out_x,
-                  inst->m.out_x_e);
     return fmi3OK;
 }
 
@@ -673,25 +440,18 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     NOT_PROVIDED("the dependencies are in modelDescription.xml");
 }
 
-fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
-                                        size_t nUnknowns, const fmi3ValueReference knowns[],
-                                        size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-                                        fmi3Float64 sensitivity[], size_t nSensitivity) {
-    ENTER_MASK(fmi3GetDirectionalDerivative, MASK_GET);
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,
-        (void)sensitivity, (void)nSensitivity;
-    NOT_PROVIDED("providesDirectionalDerivatives = false");
-}
+#define NO_DERIVATIVES(F, WHY)                                                                     \
+    fmi3Status F(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,     \
+                 const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],      \
+                 size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {                   \
+        ENTER_MASK(F, MASK_GET);                                                                   \
+        (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,     \
+            (void)sensitivity, (void)nSensitivity;                                                 \
+        NOT_PROVIDED(WHY);                                                                         \
+    }
 
-fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
-                                    size_t nUnknowns, const fmi3ValueReference knowns[],
-                                    size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-                                    fmi3Float64 sensitivity[], size_t nSensitivity) {
-    ENTER_MASK(fmi3GetAdjointDerivative, MASK_GET);
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,
-        (void)sensitivity, (void)nSensitivity;
-    NOT_PROVIDED("providesAdjointDerivatives = false");
-}
+NO_DERIVATIVES(fmi3GetDirectionalDerivative, "providesDirectionalDerivatives = false")
+NO_DERIVATIVES(fmi3GetAdjointDerivative, "providesAdjointDerivatives = false")
 
 /* No structural parameters: configuration mode cannot be entered. */
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {

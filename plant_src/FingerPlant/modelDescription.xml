@@ -16,6 +16,7 @@
     providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="fmu_common.c"/>
       <File name="fmi2_glue.c"/>
     </SourceFiles>
   </CoSimulation>

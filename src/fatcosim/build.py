@@ -41,13 +41,14 @@ PLANT_SRC = Path(__file__).resolve().parents[2] / "plant_src"
 MODEL_DIR = PLANT_SRC / MODEL_IDENTIFIER
 DEFAULT_FMU = PLANT_SRC.parent / "fmus" / f"{MODEL_IDENTIFIER}.fmu"
 
-C_SOURCES = ("model.c", "fmi2_glue.c")
-#: The FMI 3.0 build: the same model source with its own glue, model and build descriptions.
+C_SOURCES = ("model.c", "fmu_common.c", "fmi2_glue.c")
+#: The FMI 3.0 build: the same model and shared FMI framework (fmu_common.c) with its own
+#: glue, model and build descriptions.
 DEFAULT_FMU3 = PLANT_SRC.parent / "fmus" / f"{MODEL_IDENTIFIER}3.fmu"
-C_SOURCES3 = ("model.c", "fmi3_glue.c")
+C_SOURCES3 = ("model.c", "fmu_common.c", "fmi3_glue.c")
 MODEL_DESCRIPTION3 = "modelDescription3.xml"
 BUILD_DESCRIPTION3 = "buildDescription3.xml"
-HEADERS = ("config.h", "model.h")
+HEADERS = ("config.h", "model.h", "fmu_common.h")
 CROSS_CHECK_FILES = (
     f"{MODEL_IDENTIFIER}_in.csv",
     f"{MODEL_IDENTIFIER}_ref.csv",

@@ -1,0 +1,110 @@
+#ifndef FINGERPLANT_FMU_COMMON_H
+#define FINGERPLANT_FMU_COMMON_H
+
+/* What the FMI 2.0 and FMI 3.0 layers (fmi2_glue.c, fmi3_glue.c) have in common:
+   the instance, its state machine, logging and log categories, the checks that
+   depend only on the model, the model's part of each FMI function, and FMU states.
+   No fmi2/fmi3 type here: a glue marshals its arguments, maps ModelStatus to its
+   status enum and exports the symbols. */
+
+#include <stddef.h>
+#include "model.h"
+
+#if defined(__GNUC__) && !defined(_WIN32)
+#define FMU_INTERNAL __attribute__((visibility("hidden")))
+#else
+#define FMU_INTERNAL
+#endif
+
+/* The states an instance can be in. doStep is synchronous and an error leaves
+   the instance as it was, so no step-in-progress, step-failed, event,
+   configuration or error state is ever entered. StepMode is FMI 2.0's
+   stepComplete. */
+typedef enum {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepMode = 1 << 2,
+    Terminated = 1 << 3
+} FmuState;
+
+#define ALL_STATES (Instantiated | InitializationMode | StepMode | Terminated)
+
+/* Passes one message to the importer's logger; env is what the glue gave with it. */
+typedef void (*FmuLogger)(const void *env, const char *instance_name, int error,
+                          const char *category, const char *message);
+typedef void *(*FmuAllocate)(size_t nobj, size_t size);
+typedef void (*FmuRelease)(void *obj);
+
+/* How an FMI version words and tags things. */
+typedef struct {
+    const char *step_state_name;  /* how messages call StepMode */
+    const char *state_arg;        /* the FMU-state argument's name: FMUstate, FMUState */
+    unsigned state_magic;         /* tags this version's FMU states */
+    int check_reused_state;       /* a non-NULL *state passed in must be an FMU state of ours */
+} FmuVersion;
+
+typedef struct {
+    char *name;
+    FmuLogger logger; /* NULL: the importer gave no logger */
+    const void *logger_env;
+    FmuAllocate allocate;
+    FmuRelease release;
+    FmuVersion version;
+    int log_events, log_errors, log_all;
+    FmuState state;
+    ModelData m;
+} FmuInstance;
+
+#define ERRLEN 512
+
+/* An instance of size bytes (a glue's struct that begins with an FmuInstance),
+   in state Instantiated with the model's defaults; NULL if out of memory. The
+   glue sets logger and logger_env. */
+FMU_INTERNAL FmuInstance *fmu_instantiate(size_t size, const char *name, int logging_on,
+                                          const FmuVersion *version, FmuAllocate allocate,
+                                          FmuRelease release);
+FMU_INTERNAL void fmu_free_instance(FmuInstance *inst);
+
+/* The message goes to the logger as its format string (FMI 2.0), so a '%' in it
+   is replaced by '?'. */
+FMU_INTERNAL void fmu_log(FmuInstance *inst, int error, const char *category, const char *fmt,
+                          ...);
+
+#define LOG_ERROR(...) fmu_log(inst, 1, "logStatusError", __VA_ARGS__)
+#define LOG_EVENT(...) fmu_log(inst, 0, "logEvents", __VA_ARGS__)
+
+/* False (and logged) for an illegal call sequence; false for a NULL instance. */
+FMU_INTERNAL int fmu_allowed(FmuInstance *inst, int mask, const char *function);
+
+FMU_INTERNAL ModelStatus fmu_set_debug_logging(FmuInstance *inst, const char *fname,
+                                               int logging_on, size_t n,
+                                               const char *const categories[]);
+
+FMU_INTERNAL ModelStatus fmu_set_start_time(FmuInstance *inst, const char *fname,
+                                            double start_time);
+FMU_INTERNAL ModelStatus fmu_exit_initialization_mode(FmuInstance *inst, const char *fname);
+FMU_INTERNAL void fmu_reset(FmuInstance *inst);
+/* One communication step from t by h. */
+FMU_INTERNAL ModelStatus fmu_do_step(FmuInstance *inst, const char *fname, double t, double h);
+
+/* Checks that vr names a variable of this type, in the model's words. */
+FMU_INTERNAL ModelStatus fmu_check_vr(FmuInstance *inst, const char *fname, unsigned vr,
+                                      VarType type);
+/* Checks one value before any is written, so a refused call changes nothing. */
+FMU_INTERNAL ModelStatus fmu_check_set(FmuInstance *inst, const char *fname, unsigned vr,
+                                       VarType type, double value);
+/* Before Reals are read: in initialization mode the outputs follow the
+   parameters set so far. */
+FMU_INTERNAL void fmu_refresh_initial_outputs(FmuInstance *inst);
+
+/* FMU states; *state NULL makes a new one, else it is overwritten. */
+FMU_INTERNAL ModelStatus fmu_get_state(FmuInstance *inst, const char *fname, void **state);
+FMU_INTERNAL ModelStatus fmu_set_state(FmuInstance *inst, const char *fname, const void *state);
+FMU_INTERNAL void fmu_free_state(FmuInstance *inst, void **state);
+FMU_INTERNAL size_t fmu_serialized_state_size(void);
+FMU_INTERNAL ModelStatus fmu_serialize_state(FmuInstance *inst, const char *fname,
+                                             const void *state, void *bytes, size_t size);
+FMU_INTERNAL ModelStatus fmu_deserialize_state(FmuInstance *inst, const char *fname,
+                                               const void *bytes, size_t size, void **state);
+
+#endif
