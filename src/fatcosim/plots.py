@@ -55,8 +55,9 @@ _SIGNAL_LABELS = {
     "e_y": "e_y = y - y_d [m]",
     "x": "x [m]",
     "y": "y [m]",
-    "w_norm": "||w|| [-]",
-    "omega_sum": "omega_sum [-]",
+    "w_norm": "||W||, all weights [-]",
+    "w6_norm": "|W6| or ||W6v||, stiffness weight [-]",
+    "omega_sum": "sum of the Omegas of (8) [N]",
     "tau1": "tau1 [N m]",
     "tau2": "tau2 [N m]",
 }
