@@ -7,6 +7,12 @@
 #include <stddef.h>
 #include "config.h"
 
+/* The model's functions are internal to the FMU even when it is rebuilt from
+   sources/ without -fvisibility=hidden (as fmpy's CMake rebuild does). */
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility push(hidden)
+#endif
+
 typedef enum { MODEL_OK = 0, MODEL_ERROR = 1 } ModelStatus;
 
 typedef enum { VAR_UNKNOWN, VAR_INPUT, VAR_OUTPUT, VAR_PARAMETER } VarKind;
@@ -42,5 +48,9 @@ void model_outputs(ModelData *m);
    and one shorter last substep. The state is left alone and MODEL_ERROR
    returned if it would become non-finite. m->time is not touched. */
 ModelStatus model_advance(ModelData *m, double h, char *err, size_t errlen);
+
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility pop
+#endif
 
 #endif
