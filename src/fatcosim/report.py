@@ -765,6 +765,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     print(f"fatcosim report: {N} scenario(s) on {jobs} worker(s) -> {out}/", file=stream, flush=True)
     by_file = {str(f): s for f, s in zip(files, scenarios)}
     results: dict[str, dict] = {}
+    interrupted = False
     # an explicit fmu replaces the default one only (a scenario's own plant.fmu is kept)
     fmu_args = {str(f): (str(default_fmu) if fmu is not None and s.plant.fmu is None else None)
                 for f, s in zip(files, scenarios)}
@@ -786,8 +787,10 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
                 print(f"[{k}/{N}] " + _progress_line(r), file=stream, flush=True)
         except KeyboardInterrupt:
             pool.shutdown(wait=False, cancel_futures=True)
-            print("interrupted: no report written", file=stream)
-            return EXIT_FAILED
+            interrupted = True
+            # nothing lost: the report covers the scenarios that finished
+            scenarios = [s for s in scenarios if s.name in results]
+            print(f"interrupted: writing the report of the {len(scenarios)} finished scenario(s)", file=stream)
     specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
     manifest = _render_figures(specs, scenarios, out, stream)
     wall = time.perf_counter() - t_start
@@ -795,7 +798,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     (out / "report.html").write_text(markdown_to_html(text))
     summary = {"generated": started, "wall_s": wall, "versions": _versions(),
                "inputs": [str(p) for p in paths], "agree_tol": AGREE_TOL, "scenarios": {}}
-    status = EXIT_OK
+    status = EXIT_FAILED if interrupted else EXIT_OK
     for s in scenarios:
         r = results[s.name]
         m = r["metrics"]
@@ -813,7 +816,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
             status = EXIT_FAILED
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     n_bad = sum(1 for s in scenarios if not results[s.name]["metrics"].get("stable"))
-    print(f"wrote {out / 'report.md'} ({len(manifest)} figures; {n_bad} of {N} stopped early) "
+    print(f"wrote {out / 'report.md'} ({len(manifest)} figures; {n_bad} of {len(scenarios)} stopped early) "
           f"in {wall:.1f} s", file=stream)
     return status
 
