@@ -120,6 +120,10 @@ def _cmd_run(args) -> int:
         print("\n".join(summary_lines(result.metrics, folder)))
         if not result.stable:
             status = EXIT_FAILED
+        if result.metrics["interrupted"]:
+            print("interrupted: the samples up to the interruption are saved; no further scenario run",
+                  file=sys.stderr)
+            break
     return status
 
 

@@ -81,7 +81,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     ik_e = plant.output_names.index("k_e") if "k_e" in plant.output_names else None
     max_f, max_tau, max_pos = run.max_force, run.max_torque, run.max_position_error
     stride = max(1, N // 100)
-    reason, t_fail, n_done = None, None, 0
+    reason, t_fail, n_done, interrupted = None, None, 0, False
     wall0 = loop0 = _time.perf_counter()
     try:
         y = plant.initialize(t0, t0 + N * h)
@@ -126,7 +126,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
             raise
         reason, t_fail = f"plant failed: {exc}", t0 + n_done * h
     except KeyboardInterrupt:
-        reason, t_fail = "interrupted by the user", t0 + n_done * h
+        reason, t_fail, interrupted = "interrupted by the user", t0 + n_done * h, True
     finally:
         plant.close()
     wall_end = _time.perf_counter()
@@ -141,6 +141,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     metrics.update({
         "stable": reason is None,
         "reason": reason,
+        "interrupted": interrupted,
         "t_fail": t_fail,
         "steps": n_done - 1 if n_done else 0,
         "planned_steps": N,
