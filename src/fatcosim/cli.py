@@ -243,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``fatcosim`` command; returns the exit status (see ``fatcosim --help``)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -83,11 +83,13 @@ class Tolerance:
     exact: bool = False
 
     def bound(self, ref: np.ndarray) -> np.ndarray:
+        """The allowed |result - reference| at each sample: atol + rtol |ref| (0 if exact)."""
         if self.exact:
             return np.zeros_like(ref, dtype=float)
         return self.atol + self.rtol * np.abs(ref)
 
     def text(self) -> str:
+        """The rule in words, for messages and --help."""
         if self.exact:
             return "exact"
         return f"atol {self.atol:g}{' ' + self.unit if self.unit else ''} + rtol {self.rtol:g}"
@@ -179,6 +181,7 @@ class Mismatch:
     evidence: list[Path] = field(default_factory=list)
 
     def line(self) -> str:
+        """One printed line: MISMATCH (fails) or WARNING, scenario, signal or figure, message."""
         tag = "MISMATCH" if self.fatal else "WARNING "
         return f"{tag} {self.scenario} {self.item}: {self.message}"
 

@@ -80,6 +80,7 @@ class Profile:
         return v, dv, d2v
 
     def value(self, t: float) -> float:
+        """p(t) alone."""
         return self.eval(t)[0]
 
 
@@ -112,4 +113,5 @@ class Quintic:
         return self.v0 + d * p, d * dp / T, d * d2p / (T * T)
 
     def value(self, t: float) -> float:
+        """p(t) alone."""
         return self.eval(t)[0]
