@@ -1,7 +1,6 @@
 """The master loop end to end on the plant FMU: paper figures, divergence, failures, cleanup."""
 import math
 import re
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +9,7 @@ import pytest
 from fatcosim.master import run_scenario
 from fatcosim.plant import FMUPlant, PlantError
 from fatcosim.scenario import load_scenario
+from fmu_edit import rewrite_model_description
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper"
@@ -97,15 +97,6 @@ def test_not_an_fmu_names_the_path(tmp_path):
         FMUPlant(bad)
 
 
-def _rewrite_model_description(src, dst, edit):
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = edit(data.decode()).encode()
-            zout.writestr(item, data)
-
-
 def test_model_exchange_only_fmu_is_refused_clearly(fmu, tmp_path):
     me = tmp_path / "me_only.fmu"
 
@@ -115,14 +106,14 @@ def test_model_exchange_only_fmu_is_refused_clearly(fmu, tmp_path):
         assert me_only != xml
         return me_only
 
-    _rewrite_model_description(fmu, me, to_me)
+    rewrite_model_description(fmu, me, to_me)
     with pytest.raises(PlantError, match="supports only Model Exchange"):
         FMUPlant(me)
 
 
 def test_contract_violations_reported_together(fmu, tmp_path):
     bad = tmp_path / "renamed.fmu"
-    _rewrite_model_description(fmu, bad, lambda x: x.replace('name="f_e"', 'name="force"')
+    rewrite_model_description(fmu, bad, lambda x: x.replace('name="f_e"', 'name="force"')
                                .replace('name="tau2"', 'name="torque2"'))
     with pytest.raises(PlantError) as info:
         FMUPlant(bad)

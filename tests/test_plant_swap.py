@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ KE40K = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 PY_SCENARIO = ROOT / "scenarios" / "examples" / "4.1_ke40k_pythonfmu.toml"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pythonfmu_plant  # noqa: E402
+from fmu_edit import rewrite_model_description  # noqa: E402
 
 pytest.importorskip("pythonfmu")
 
@@ -128,18 +128,8 @@ def test_optional_outputs_mapped_but_missing_are_reported(plant_fmu):
         FMUPlant(plant_fmu, variables={"x_e": "wall"})
 
 
-def _rewrite(src: Path, dst: Path, edit) -> Path:
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = edit(data.decode()).encode()
-            zout.writestr(item, data)
-    return dst
-
-
 def test_unit_mismatch_reported_unless_a_factor_converts(plant_fmu, tmp_path):
-    deg = _rewrite(plant_fmu, tmp_path / "deg.fmu", lambda x: x.replace(
+    deg = rewrite_model_description(plant_fmu, tmp_path / "deg.fmu", lambda x: x.replace(
         '<Unit name="rad"><BaseUnit rad="1"/></Unit>',
         '<Unit name="rad"><BaseUnit rad="1"/></Unit><Unit name="deg"><BaseUnit rad="1" factor="0.017453292519943295"/></Unit>'
         '<Unit name="Nm"><BaseUnit kg="1" m="2" s="-2"/></Unit>').replace(
