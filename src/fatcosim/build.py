@@ -163,25 +163,32 @@ def build_fmu(out_path: str | os.PathLike | None = None, *, force: bool = False,
         The compiler failed (its stderr is in the message and in ``.stderr``).
     """
     out = Path(out_path) if out_path is not None else DEFAULT_FMU
+    binary_dir, suffix = _platform()
+    members = [(MODEL_DIR / "modelDescription.xml", "modelDescription.xml")]
+    members += [(MODEL_DIR / f, f"sources/{f}") for f in (*C_SOURCES, *HEADERS, "buildDescription.xml")]
+    members += [(MODEL_DIR / f, f"documentation/{f}") for f in CROSS_CHECK_FILES if (MODEL_DIR / f).is_file()]
+    return _build(out, force, cc, C_SOURCES, binary_dir, suffix, members)
+
+
+def _build(out: Path, force: bool, cc: str | None, sources: tuple[str, ...], binary_dir: str,
+           suffix: str, members: list[tuple[Path, str]]) -> Path:
+    """Compile ``sources`` and pack the FMU ``out``: the binary under ``binaries/<binary_dir>/``
+    and each (local file, name in the FMU) of ``members``. Skipped when ``out`` is up to date
+    unless ``force``; the FMU is replaced atomically."""
     if not force and not fmu_is_stale(out):
         return out
-    binary_dir, suffix = _platform()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fatcosim-build-") as tmp:
         binary = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
-        _compile(binary, cc)
+        _compile(binary, cc, sources)
         fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
         os.close(fd)
         partial = Path(name)
         try:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-                zf.write(MODEL_DIR / "modelDescription.xml", "modelDescription.xml")
                 zf.write(binary, f"binaries/{binary_dir}/{MODEL_IDENTIFIER}{suffix}")
-                for name in (*C_SOURCES, *HEADERS, "buildDescription.xml"):
-                    zf.write(MODEL_DIR / name, f"sources/{name}")
-                for name in CROSS_CHECK_FILES:
-                    if (MODEL_DIR / name).is_file():
-                        zf.write(MODEL_DIR / name, f"documentation/{name}")
+                for local, arcname in members:
+                    zf.write(local, arcname)
             os.chmod(partial, 0o644)
             os.replace(partial, out)
         finally:
@@ -218,28 +225,11 @@ def build_fmu3(out_path: str | os.PathLike | None = None, *, force: bool = False
         The compiler failed.
     """
     out = Path(out_path) if out_path is not None else DEFAULT_FMU3
-    if not force and not fmu_is_stale(out):
-        return out
     binary_dir, suffix = _platform3()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="fatcosim-build3-") as tmp:
-        binary = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
-        _compile(binary, cc, C_SOURCES3)
-        fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
-        os.close(fd)
-        partial = Path(name)
-        try:
-            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-                zf.write(MODEL_DIR / MODEL_DESCRIPTION3, "modelDescription.xml")
-                zf.write(binary, f"binaries/{binary_dir}/{MODEL_IDENTIFIER}{suffix}")
-                for name in (*C_SOURCES3, *HEADERS):
-                    zf.write(MODEL_DIR / name, f"sources/{name}")
-                zf.write(MODEL_DIR / BUILD_DESCRIPTION3, "sources/buildDescription.xml")
-            os.chmod(partial, 0o644)
-            os.replace(partial, out)
-        finally:
-            partial.unlink(missing_ok=True)
-    return out
+    members = [(MODEL_DIR / MODEL_DESCRIPTION3, "modelDescription.xml")]
+    members += [(MODEL_DIR / f, f"sources/{f}") for f in (*C_SOURCES3, *HEADERS)]
+    members.append((MODEL_DIR / BUILD_DESCRIPTION3, "sources/buildDescription.xml"))
+    return _build(out, force, cc, C_SOURCES3, binary_dir, suffix, members)
 
 
 def ensure_fmu3(path: str | os.PathLike | None = None) -> Path:
