@@ -68,6 +68,12 @@ _SIGNAL_LABELS = {
 # --------------------------------------------------------------------------
 
 
+def _fit_time_axis(ax, t: np.ndarray) -> None:
+    """Set the x axis to the finite time range of the data (left alone when there is none)."""
+    if t.size and np.any(np.isfinite(t)):
+        ax.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
+
+
 def save(fig: Figure, path: str | Path) -> Path:
     """Save a figure as a PNG at :data:`DPI` dots per inch.
 
@@ -296,8 +302,7 @@ def force_figure(
             ha="left",
             bbox=dict(boxstyle="round", facecolor="white", alpha=0.85),
         )
-    if t.size and np.any(np.isfinite(t)):
-        ax_e.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
+    _fit_time_axis(ax_e, t)
     return _finish(fig, title, path)
 
 
@@ -387,8 +392,7 @@ def position_figure(
     ylim = _robust_ylim(1e3 * e_y)
     if ylim is not None:
         ax_ey.set_ylim(*ylim)
-    if t.size and np.any(np.isfinite(t)):
-        ax_ey.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))
+    _fit_time_axis(ax_ey, t)
     return _finish(fig, title, path)
 
 
@@ -449,8 +453,7 @@ def overlay_figure(
     ax.set_ylabel(_SIGNAL_LABELS.get(signal, signal))
     ax.legend(loc="best", fontsize="small")
     ax.grid(True)
-    if t_cat.size and np.any(np.isfinite(t_cat)):
-        ax.set_xlim(float(np.nanmin(t_cat)), float(np.nanmax(t_cat)))
+    _fit_time_axis(ax, t_cat)
     return _finish(fig, title, path)
 
 
