@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fatcosim.control import adaptive, controller, fast, fast_build
+from fatcosim import native
+from fatcosim.control import adaptive, controller, fast
 from fatcosim.control.controller import FATController
 from fatcosim.control.fast import FastFATController
 from fatcosim.engine.master import make_controller, run_scenario
@@ -302,36 +303,42 @@ def test_profile_derivatives_reach_the_kernel():
         assert b.omegas["Omega5"] == a.omegas["Omega5"]
 
 
+KERNEL = native.library("fat_kernel")
+
+
 def test_kernel_builds_from_the_sources_with_strict_flags(tmp_path):
-    out = fast_build.build_kernel(tmp_path / "k.so")
+    out = KERNEL.build(tmp_path / "k.so")
     lib = ctypes.CDLL(str(out))
     lib.fat_layout.argtypes, lib.fat_layout.restype = [ctypes.c_char_p], ctypes.c_long
     assert lib.fat_layout(b"sizeof") == ctypes.sizeof(FastFATController)
     assert lib.fat_layout(b"no_such_field") == -1
     with pytest.raises(AttributeError):
         lib.table_segment  # internal functions are hidden
-    assert "-Werror" in fast_build.KERNEL_CFLAGS and "-ffp-contract=off" in fast_build.KERNEL_CFLAGS
+    assert "-Werror" in KERNEL.cflags and "-ffp-contract=off" in KERNEL.cflags
+
+
+def _copy_of_kernel(tmp_path, monkeypatch):
+    src = tmp_path / "fast_kernel"
+    shutil.copytree(KERNEL.folder, src)
+    monkeypatch.setattr(KERNEL, "folder", src)
+    return src
 
 
 def test_kernel_file_is_named_by_its_sources(tmp_path, monkeypatch):
-    src = tmp_path / "fast_kernel"
-    shutil.copytree(fast_build.KERNEL_DIR, src)
-    monkeypatch.setattr(fast_build, "KERNEL_DIR", src)
-    before = fast_build.kernel_path(tmp_path)
+    src = _copy_of_kernel(tmp_path, monkeypatch)
+    before = KERNEL.path(tmp_path)
     (src / "fat_kernel.c").write_text((src / "fat_kernel.c").read_text() + "\n/* edited */\n")
-    after = fast_build.kernel_path(tmp_path)
+    after = KERNEL.path(tmp_path)
     assert before != after and before.parent == after.parent == tmp_path
-    assert fast_build.ensure_kernel(tmp_path) == after and after.is_file()
+    assert KERNEL.ensure(tmp_path) == after and after.is_file()
     assert not list(tmp_path.glob(".*.part"))
 
 
 def test_broken_source_is_a_build_error_naming_the_line(tmp_path, monkeypatch):
-    src = tmp_path / "fast_kernel"
-    shutil.copytree(fast_build.KERNEL_DIR, src)
+    src = _copy_of_kernel(tmp_path, monkeypatch)
     (src / "fat_kernel.c").write_text((src / "fat_kernel.c").read_text() + "\nint broken(void) { return x; }\n")
-    monkeypatch.setattr(fast_build, "KERNEL_DIR", src)
-    with pytest.raises(fast_build.KernelBuildError, match="compiling the controller kernel failed") as e:
-        fast_build.build_kernel(tmp_path / "k.so")
+    with pytest.raises(native.NativeBuildError, match="compiling the controller kernel failed") as e:
+        KERNEL.build(tmp_path / "k.so")
     assert "fat_kernel.c" in e.value.stderr and "undeclared" in e.value.stderr
     assert not (tmp_path / "k.so").exists() and not list(tmp_path.glob(".*.part"))
 

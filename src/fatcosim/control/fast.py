@@ -12,7 +12,7 @@ numpy calls on 11-element arrays among them, each about 1 us), which no
 pure-Python rewrite removes; numba would add a dependency and a JIT warm-up of
 seconds to every fresh process; C needs only the compiler the plant needs
 anyway, builds in a fraction of a second once per machine (cached, see
-`fatcosim.control.fast_build`) and costs one foreign call per sample.
+`fatcosim.native`) and costs one foreign call per sample.
 
 Why a ``ctypes.Structure``: the controller *is* the kernel's state. The
 attributes the master reads after each sample (``x_d``, ``e_f``, ``z_x``, ...)
@@ -97,13 +97,13 @@ def load_kernel():
     """
     global _kernel
     if _kernel is None:
-        from .fast_build import KernelBuildError, ensure_kernel
+        from ..native import NativeBuildError, library
         try:
-            path = ensure_kernel()
+            path = library("fat_kernel").ensure()
             # PyDLL: the call keeps the GIL (releasing and taking it back for a 0.3 us call that
             # never calls into Python costs about 70 ns, 8 % of a sample)
             lib = ctypes.PyDLL(str(path))
-        except (KernelBuildError, OSError) as exc:
+        except (NativeBuildError, OSError) as exc:
             raise KernelUnavailable(f"the fast controller's C kernel is unavailable: {exc}") from None
         layout = lib.fat_layout
         layout.argtypes, layout.restype = [ctypes.c_char_p], ctypes.c_long

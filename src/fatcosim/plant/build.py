@@ -99,16 +99,8 @@ def _platform() -> tuple[str, str]:
 
 
 def _compiler(cc: str | None) -> list[str]:
-    explicit = cc or os.environ.get("CC")
-    if explicit:
-        cmd = shlex.split(explicit)
-        if not cmd or not shutil.which(cmd[0]):
-            raise BuildError(f"C compiler {explicit!r} not found")
-        return cmd
-    for name in ("cc", "gcc"):
-        if shutil.which(name):
-            return [name]
-    raise BuildError("no C compiler found (set $CC or install cc or gcc)")
+    from ..native import find_compiler
+    return find_compiler(cc, error=BuildError)
 
 
 def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES) -> None:

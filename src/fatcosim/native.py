@@ -1,0 +1,202 @@
+"""Compile the package's C helpers into cached shared libraries, on first use.
+
+Two libraries are built from C sources inside the package (package data, never a build
+output in the repository):
+
+- ``fat_kernel``: the fast FAT controller's sample (``control/fast_kernel/``, see
+  `fatcosim.control.fast`), pure C with libm;
+- ``fat_engine``: the master's chunked closed loop and the result.csv formatter
+  (``engine/native/``, see `fatcosim.engine.native`), built against the FMI headers that
+  ship with fmpy (``fmpy/c-code``), as the plant is.
+
+Each is compiled with the plant's compiler rule (``$CC``, else ``cc`` or ``gcc``) and strict
+flags (``-Wall -Wextra -Wpedantic -Werror``, hidden symbols) plus ``-ffp-contract=off`` (no
+fused multiply-add) and ``-fno-builtin`` (every libm function is the one Python calls), so
+that the C code rounds like the Python it replaces.
+
+The file is named by a hash of the sources, the flags and the compiler, in the cache folder
+(``$FATCOSIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/fatcosim``, else ``~/.cache/fatcosim``): an
+edited source gets a new file, and concurrent first uses (several runs, Dask workers) each
+write a temporary file and rename it into place, so none ever loads a half-written library.
+
+``python -m fatcosim.native [--force] [--out FOLDER] [NAME ...]`` builds them and prints the paths.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+__all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler",
+           "library"]
+
+_HERE = Path(__file__).resolve().parent
+
+#: Flags of every library (the plant's strictness, plus rounding like Python's).
+CFLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Werror", "-std=c99", "-O2", "-fPIC",
+          "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-fno-builtin")
+
+
+class NativeBuildError(RuntimeError):
+    """A library could not be compiled or stored; ``stderr`` holds the compiler's output."""
+
+    def __init__(self, message: str, stderr: str = "") -> None:
+        super().__init__(message + (f"\n{stderr}" if stderr else ""))
+        self.stderr = stderr
+
+
+def find_compiler(cc: str | None = None, error: Callable[[str], Exception] = NativeBuildError) -> list[str]:
+    """The C compiler command: ``cc``, else ``$CC``, else ``cc`` or ``gcc`` on the PATH.
+
+    Raises ``error(message)`` (default `NativeBuildError`) when there is none.
+    """
+    explicit = cc or os.environ.get("CC")
+    if explicit:
+        cmd = shlex.split(explicit)
+        if not cmd or not shutil.which(cmd[0]):
+            raise error(f"C compiler {explicit!r} not found")
+        return cmd
+    for name in ("cc", "gcc"):
+        if shutil.which(name):
+            return [name]
+    raise error("no C compiler found (set $CC or install cc or gcc)")
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept: ``$FATCOSIM_CACHE_DIR``, ``$XDG_CACHE_HOME/fatcosim`` or ``~/.cache/fatcosim``."""
+    if os.environ.get("FATCOSIM_CACHE_DIR"):
+        return Path(os.environ["FATCOSIM_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "fatcosim"
+
+
+def _suffix() -> str:
+    return ".dylib" if sys.platform == "darwin" else ".so"
+
+
+def _fmi_headers() -> list[Path]:
+    from .plant.build import fmi_headers_dir
+    return [fmi_headers_dir()]
+
+
+@dataclass
+class CLibrary:
+    """One shared library: its sources (in ``folder``), headers (hashed), include folders and purpose.
+
+    ``includes`` is called at build time (so that fmpy is imported only when needed); the
+    folders it returns are searched for headers after ``folder`` itself.
+    """
+
+    name: str
+    folder: Path
+    sources: tuple[str, ...]
+    headers: tuple[str, ...]
+    what: str
+    includes: Callable[[], list[Path]] = field(default=lambda: [])
+    cflags: tuple[str, ...] = CFLAGS
+
+    def path(self, folder: str | os.PathLike | None = None, cc: str | None = None) -> Path:
+        """The library file for the current sources, flags and compiler (it may not exist yet)."""
+        digest = hashlib.sha256()
+        for name in (*self.sources, *self.headers):
+            digest.update(name.encode() + b"\0" + (Path(self.folder) / name).read_bytes() + b"\0")
+        digest.update(" ".join((*find_compiler(cc), *self.cflags, sys.platform,
+                                platform.machine())).encode())
+        folder = Path(folder) if folder is not None else cache_dir()
+        return folder / f"{self.name}-{digest.hexdigest()[:16]}{_suffix()}"
+
+    def build(self, out: str | os.PathLike, cc: str | None = None) -> Path:
+        """Compile into ``out`` (replaced atomically) and return it.
+
+        Raises
+        ------
+        NativeBuildError
+            The compiler failed or ``out``'s folder cannot be written.
+        """
+        out = Path(out)
+        includes = [Path(self.folder), *self.includes()]
+        command = [*find_compiler(cc), *self.cflags, *(a for d in includes for a in ("-I", str(d))),
+                   *(str(Path(self.folder) / f) for f in self.sources), "-lm"]
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
+            os.close(fd)
+        except OSError as exc:
+            raise NativeBuildError(f"cannot write the {self.what} to {out.parent}: "
+                                   f"{exc.strerror or exc} (set FATCOSIM_CACHE_DIR to a writable "
+                                   "folder)") from None
+        partial = Path(name)
+        try:
+            proc = subprocess.run([*command, "-o", str(partial)], capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise NativeBuildError(
+                    f"compiling the {self.what} failed (exit status {proc.returncode}): "
+                    + " ".join(shlex.quote(c) for c in command), stderr=proc.stderr)
+            os.chmod(partial, 0o755)
+            os.replace(partial, out)
+        finally:
+            partial.unlink(missing_ok=True)
+        return out
+
+    def ensure(self, folder: str | os.PathLike | None = None, cc: str | None = None) -> Path:
+        """The compiled library for the current sources, built first if it is not in the cache."""
+        path = self.path(folder, cc)
+        if not path.is_file():
+            self.build(path, cc)
+        return path
+
+
+#: The package's libraries by name.
+LIBRARIES = {
+    "fat_kernel": CLibrary("fat_kernel", _HERE / "control" / "fast_kernel", ("fat_kernel.c",),
+                           ("fat_kernel.h",), "controller kernel"),
+    "fat_engine": CLibrary("fat_engine", _HERE / "engine" / "native", ("fat_loop.c", "csv_format.c"),
+                           ("fat_loop.h",), "engine's C loop", includes=lambda: [
+                               _HERE / "control" / "fast_kernel", *_fmi_headers()]),
+}
+
+
+def library(name: str) -> CLibrary:
+    """The library called ``name`` (a key of :data:`LIBRARIES`)."""
+    return LIBRARIES[name]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m fatcosim.native",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", metavar="NAME",
+                        help=f"libraries to build (default: all of {', '.join(LIBRARIES)})")
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"folder for the libraries (default: {cache_dir()}, named by a source hash)")
+    parser.add_argument("--force", action="store_true", help="build even if already cached")
+    parser.add_argument("--cc", default=None, help="C compiler (default $CC, cc, gcc)")
+    args = parser.parse_args(argv)
+    unknown = [n for n in args.names if n not in LIBRARIES]
+    if unknown:
+        parser.error(f"unknown library {', '.join(unknown)} (choose from {', '.join(LIBRARIES)})")
+    status = 0
+    for name in args.names or LIBRARIES:
+        lib = LIBRARIES[name]
+        try:
+            path = (lib.build(lib.path(args.out, args.cc), cc=args.cc) if args.force
+                    else lib.ensure(args.out, cc=args.cc))
+        except NativeBuildError as exc:
+            print(f"error: {name}: {exc}", file=sys.stderr)
+            status = 1
+            continue
+        print(path)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
