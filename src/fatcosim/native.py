@@ -1,13 +1,15 @@
 """Compile the package's C helpers into cached shared libraries, on first use.
 
-Two libraries are built from C sources inside the package (package data, never a build
+Three libraries are built from C sources inside the package (package data, never a build
 output in the repository):
 
 - ``fat_kernel``: the fast FAT controller's sample (``control/fast_kernel/``, see
   `fatcosim.control.fast`), pure C with libm;
 - ``fat_engine``: the master's chunked closed loop and the result.csv formatter
   (``engine/native/``, see `fatcosim.engine.native`), built against the FMI headers that
-  ship with fmpy (``fmpy/c-code``), as the plant is.
+  ship with fmpy (``fmpy/c-code``), as the plant is;
+- ``fat_csv``: the result.csv formatter on its own (``engine/native/csv_format.c``, see
+  `fatcosim.engine.csvout`), pure C, for the recorder whatever the loop.
 
 Each is compiled with the plant's compiler rule (``$CC``, else ``cc`` or ``gcc``) and strict
 flags (``-Wall -Wextra -Wpedantic -Werror``, hidden symbols) plus ``-ffp-contract=off`` (no
@@ -163,6 +165,8 @@ LIBRARIES = {
     "fat_engine": CLibrary("fat_engine", _HERE / "engine" / "native", ("fat_loop.c", "csv_format.c"),
                            ("fat_loop.h",), "engine's C loop", includes=lambda: [
                                _HERE / "control" / "fast_kernel", *_fmi_headers()]),
+    "fat_csv": CLibrary("fat_csv", _HERE / "engine" / "native", ("csv_format.c",),
+                        ("csv_format.h",), "result.csv formatter"),
 }
 
 
