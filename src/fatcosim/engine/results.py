@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .csvout import write_rows
+
 __all__ = ["COLUMNS", "COLUMN_UNITS", "METRIC_UNITS", "RunResult", "compute_metrics", "write_csv", "read_csv",
            "write_metrics", "write_units", "metric_units", "UNITS_SUFFIX", "save_run", "finish_run", "thin_csv"]
 
@@ -128,7 +130,12 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], *, every: int = 
             idx = np.append(idx, len(data) - 1)
         data = data[idx]
     header = ",".join(f'"{n}"' if quoted else n for n in names)
-    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.12g")
+    # the text np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.12g")
+    # writes, formatted in C (csvout)
+    with open(path, "w") as f:
+        if header:
+            f.write(header + "\n")
+        write_rows(f, data)
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:

@@ -4,7 +4,7 @@ A run's samples arrive in chunks (:data:`fatcosim.engine.derived.MEASURED` rows)
 each chunk, :class:`Recorder` computes the derived columns, updates the metrics on every
 sample (:class:`MetricsAccumulator`, equal to `fatcosim.engine.results.compute_metrics`
 over the whole run), keeps every ``output_every``-th sample (and the last one), and
-hands the kept rows to a CSV file as it goes and/or keeps them in memory. Memory is one
+hands the kept rows to a CSV file as it goes (formatted by `fatcosim.engine.csvout`) and/or keeps them in memory. Memory is one
 chunk plus what is kept, whatever the run's length.
 """
 
@@ -15,14 +15,12 @@ from typing import TextIO
 
 import numpy as np
 
+from .csvout import CSV_FORMAT, write_rows
 from .derived import derive
 from .results import COLUMNS
 from .sanity import SanityAccumulator
 
 __all__ = ["MetricsAccumulator", "Recorder", "CSV_FORMAT"]
-
-#: Number format of result.csv (as `fatcosim.engine.results.write_csv`).
-CSV_FORMAT = "%.12g"
 
 
 class MetricsAccumulator:
@@ -153,7 +151,7 @@ class Recorder:
             return
         self.n_kept += len(table)
         if self.csv is not None:
-            np.savetxt(self.csv, table, delimiter=",", fmt=CSV_FORMAT)
+            write_rows(self.csv, table)  # np.savetxt's text (CSV_FORMAT), in C
             self.csv.flush()
         if self.keep:
             self._kept.append(table)

@@ -1,0 +1,129 @@
+"""result.csv's rows as text, formatted in C: what ``np.savetxt(fmt="%.12g", delimiter=",")`` writes.
+
+Every value of result.csv is written as Python's ``'%.12g' % v``, comma-separated, a
+line per row. ``np.savetxt`` does that one Python ``%`` per row: about 7 us for a row of
+28 columns, more than a co-simulation step. `format_rows` does the same in C
+(``native/csv_format.c``, library ``fat_csv`` of `fatcosim.native`, built on first use
+and cached): a digit generator proved to round correctly, with ``snprintf`` for the rare
+values it cannot decide (see the C file), so the text is byte-for-byte the same
+(``tests/test_csv_format.py``). ``benchmarks/bench_csv.py`` measures both.
+
+Without a C compiler (or when the build fails) the same text comes from Python's ``%``
+(`format_rows_python`), after one RuntimeWarning per process.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+import warnings
+from typing import TextIO
+
+import numpy as np
+
+__all__ = ["CSV_FORMAT", "FormatterUnavailable", "format_rows", "format_rows_python",
+           "load_formatter", "write_rows"]
+
+#: Number format of result.csv (the C formatter writes exactly this).
+CSV_FORMAT = "%.12g"
+
+#: Rows formatted per foreign call by `write_rows` (a buffer of 24 bytes a value).
+BLOCK = 4096
+
+
+class FormatterUnavailable(RuntimeError):
+    """The C formatter cannot be built or loaded on this machine (the Python one still works)."""
+
+
+_lock = threading.Lock()
+_state: dict = {}  # "fn": the loaded fc_format_rows, or "error": why it is unavailable
+_local = threading.local()  # each thread's output buffer (the call releases the GIL)
+
+
+def load_formatter():
+    """The compiled ``fc_format_rows`` (built on first use; loaded once per process).
+
+    Raises
+    ------
+    FormatterUnavailable
+        No C compiler or a failed build; raised again on every call (the build is not retried).
+    """
+    with _lock:
+        if "fn" not in _state and "error" not in _state:
+            from ..native import NativeBuildError, library
+            try:
+                lib = ctypes.CDLL(str(library("fat_csv").ensure()))
+            except (NativeBuildError, OSError) as exc:
+                _state["error"] = f"the C result.csv formatter is unavailable: {exc}"
+            else:
+                fn = lib.fc_format_rows
+                fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p,
+                               ctypes.c_long]
+                fn.restype = ctypes.c_long
+                _state["fn"] = fn
+        if "error" in _state:
+            raise FormatterUnavailable(_state["error"])
+        return _state["fn"]
+
+
+def _as_table(table) -> np.ndarray:
+    """``table`` as a C-contiguous 2-D float64 array; a 1-D one is a column (as np.savetxt)."""
+    table = np.asarray(table, dtype=np.float64)
+    if table.ndim == 1:
+        table = table[:, None]
+    if table.ndim != 2:
+        raise ValueError(f"expected a 1-D or 2-D array, got {table.ndim}-D")
+    return np.ascontiguousarray(table)
+
+
+def format_rows_python(table) -> str:
+    """The rows as text by Python's ``%`` (np.savetxt's way, and the fallback)."""
+    table = _as_table(table)
+    row = ",".join([CSV_FORMAT] * table.shape[1]) + "\n"
+    return "".join([row % tuple(r) for r in table.tolist()])
+
+
+def _format_native(fn, table: np.ndarray) -> str:
+    nrows, ncols = table.shape
+    if not nrows:
+        return ""
+    buf = getattr(_local, "buf", None)
+    cap = len(buf) if buf is not None else 0
+    n = fn(table.ctypes.data, nrows, ncols, ctypes.addressof(buf) if buf is not None else None, cap)
+    if n < 0:  # the buffer is too small: -n bytes are needed
+        buf = _local.buf = ctypes.create_string_buffer(max(-n, 2 * cap))
+        n = fn(table.ctypes.data, nrows, ncols, ctypes.addressof(buf), len(buf))
+    return ctypes.string_at(buf, n).decode("ascii")
+
+
+def format_rows(table, native: bool | None = None) -> str:
+    """The rows of ``table`` (2-D, or 1-D as one column) as result.csv's lines, ``\\n``-ended.
+
+    Each value is ``'%.12g' % v`` (``nan`` for any NaN, ``-0`` for negative zero, ``inf``),
+    joined by ``,``: the text ``np.savetxt(f, table, delimiter=",", fmt="%.12g")`` writes.
+
+    ``native``: True to require the C formatter (`FormatterUnavailable` if it is not there),
+    False for Python's, None (default) for C when available, else Python after one
+    RuntimeWarning per process.
+    """
+    table = _as_table(table)
+    if native is False:
+        return format_rows_python(table)
+    try:
+        fn = load_formatter()
+    except FormatterUnavailable as exc:
+        if native:
+            raise
+        if not _state.get("warned"):
+            _state["warned"] = True
+            warnings.warn(f"{exc}; writing result.csv with Python's formatting (same text, about "
+                          "10x slower)", RuntimeWarning, stacklevel=2)
+        return format_rows_python(table)
+    return _format_native(fn, table)
+
+
+def write_rows(f: TextIO, table, block: int = BLOCK) -> None:
+    """Write the rows of ``table`` to the text file ``f`` as `format_rows` gives them, ``block`` rows at a time."""
+    table = _as_table(table)
+    for i in range(0, len(table), block):
+        f.write(format_rows(table[i:i + block]))
