@@ -143,13 +143,13 @@ def chunk_library():
     """benchmarks/chunk_loop.c compiled (once per run) against fmpy's FMI headers and fat_kernel.h."""
     global _CHUNK_LIB
     if _CHUNK_LIB is None:
-        from fatcosim.control import fast_build
+        from fatcosim import native
         from fatcosim.plant import build
         tmp = tempfile.mkdtemp(prefix="bench-chunk-")
         so = Path(tmp) / "chunk_loop.so"
-        subprocess.run([*build._compiler(None), *fast_build.KERNEL_CFLAGS, "-I", str(build.fmi_headers_dir()),
-                        "-I", str(fast_build.KERNEL_DIR), str(ROOT / "benchmarks/chunk_loop.c"), "-o", str(so),
-                        "-lm"], check=True)
+        subprocess.run([*build._compiler(None), *native.CFLAGS, "-I", str(build.fmi_headers_dir()),
+                        "-I", str(native.library("fat_kernel").folder), str(ROOT / "benchmarks/chunk_loop.c"),
+                        "-o", str(so), "-lm"], check=True)
         f = ctypes.CDLL(str(so)).chunk_run
         vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
         f.argtypes = [vp] * 8 + [lg, vp, db, db, lg, lg, lg, db, db, db, vp, vp]
@@ -263,10 +263,11 @@ def in_process(fmu_path: Path, N: int, R: int) -> dict[str, tuple[float, float]]
             b.append(timed(fn_2n, 1)[0])
         return (min(b) - min(a)) / N, (max(b) - max(a)) / N
 
-    for impl in ("reference", "fast"):
+    for impl, loop in (("reference", "python"), ("fast", "python"), ("fast", "auto")):
         a, b = scenario(SCENARIO, N * H, impl), scenario(SCENARIO, 2 * N * H, impl)
-        out[f"closed loop, {impl}"] = differenced(lambda a=a: run_scenario(a, fmu=fmu_path),
-                                                  lambda b=b: run_scenario(b, fmu=fmu_path))
+        name = f"closed loop, {impl}" + (", C loop" if loop == "auto" else ", Python loop")
+        out[name] = differenced(lambda a=a, loop=loop: run_scenario(a, fmu=fmu_path, loop=loop),
+                                lambda b=b, loop=loop: run_scenario(b, fmu=fmu_path, loop=loop))
     out["trimmed master, fast (prototype)"] = differenced(lambda: trimmed_loop(s, fmu_path),
                                                           lambda: trimmed_loop(s2, fmu_path))
     out["chunked C loop, fast (prototype)"] = differenced(lambda: chunk_loop(s, fmu_path),
@@ -401,8 +402,10 @@ def main(argv=None) -> int:
         print(f"  {name:34s} {us(best):7.2f} us  ({worst / best if best > 0 else math.nan:4.2f})  "
               f"= {best / bare:5.2f} x fmpy bare, {best / floor:5.1f} x C floor")
     print(f"  {'C loop floor (fmi_harness.c)':34s} {us(floor):7.2f} us")
-    fast, ref = ip["closed loop, fast"][0], ip["closed loop, reference"][0]
-    print(f"  ratio closed loop / fmpy bare loop: fast {fast / bare:.3f}, reference {ref / bare:.3f} "
+    fast, ref = ip["closed loop, fast, C loop"][0], ip["closed loop, reference, Python loop"][0]
+    fast_py = ip["closed loop, fast, Python loop"][0]
+    print(f"  ratio closed loop / fmpy bare loop: fast with the C loop {fast / bare:.3f}, fast with "
+          f"the Python loop {fast_py / bare:.3f}, reference {ref / bare:.3f} "
           f"(target <= 1.0: {'met' if fast <= bare else 'not met'})")
 
     if not args.quick:

@@ -53,11 +53,12 @@ def patch_model(src: str, kind: str) -> str:
     return head + src
 
 
-def build_fault_fmu(kind: str, out_dir: Path) -> Path:
-    """Build the fault plant ``kind`` into ``out_dir/<kind>/FingerPlant.fmu``."""
+def build_fault_fmu(kind: str, out_dir: Path, fmi_version: int = 2) -> Path:
+    """Build the fault plant ``kind`` into ``out_dir/<kind>/FingerPlant.fmu`` (FMI 2.0), or
+    with ``fmi_version=3`` into ``out_dir/<kind>-3/FingerPlant3.fmu``."""
     import fatcosim.plant.build as build
 
-    src_root = out_dir / f"src-{kind}"
+    src_root = out_dir / f"src-{kind}-{fmi_version}"
     shutil.copytree(build.PLANT_SRC, src_root)
     model_dir = src_root / build.MODEL_IDENTIFIER
     model_c = model_dir / "model.c"
@@ -65,6 +66,8 @@ def build_fault_fmu(kind: str, out_dir: Path) -> Path:
     saved = build.MODEL_DIR
     build.MODEL_DIR = model_dir
     try:
+        if fmi_version == 3:
+            return build.build_fmu3(out_dir / f"{kind}-3" / "FingerPlant3.fmu", force=True)
         return build.build_fmu(out_dir / kind / "FingerPlant.fmu", force=True)
     finally:
         build.MODEL_DIR = saved

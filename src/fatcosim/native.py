@@ -6,7 +6,7 @@ output in the repository):
 - ``fat_kernel``: the fast FAT controller's sample (``control/fast_kernel/``, see
   `fatcosim.control.fast`), pure C with libm;
 - ``fat_engine``: the master's chunked closed loop and the result.csv formatter
-  (``engine/native/``, see `fatcosim.engine.native`), built against the FMI headers that
+  (``engine/native/``, see `fatcosim.engine.cloop`), built against the FMI headers that
   ship with fmpy (``fmpy/c-code``), as the plant is.
 
 Each is compiled with the plant's compiler rule (``$CC``, else ``cc`` or ``gcc``) and strict
@@ -91,7 +91,7 @@ def _fmi_headers() -> list[Path]:
 
 @dataclass
 class CLibrary:
-    """One shared library: its sources (in ``folder``), headers (hashed), include folders and purpose.
+    """One shared library: its sources and headers (in or relative to ``folder``, all hashed), include folders and purpose.
 
     ``includes`` is called at build time (so that fmpy is imported only when needed); the
     folders it returns are searched for headers after ``folder`` itself.
@@ -160,8 +160,9 @@ class CLibrary:
 LIBRARIES = {
     "fat_kernel": CLibrary("fat_kernel", _HERE / "control" / "fast_kernel", ("fat_kernel.c",),
                            ("fat_kernel.h",), "controller kernel"),
-    "fat_engine": CLibrary("fat_engine", _HERE / "engine" / "native", ("fat_loop.c", "csv_format.c"),
-                           ("fat_loop.h",), "engine's C loop", includes=lambda: [
+    "fat_engine": CLibrary("fat_engine", _HERE / "engine" / "native", ("fat_loop.c",),
+                           ("fat_loop.h", "../../control/fast_kernel/fat_kernel.h"),
+                           "engine's C loop", includes=lambda: [
                                _HERE / "control" / "fast_kernel", *_fmi_headers()]),
 }
 

@@ -53,7 +53,7 @@ def make_controller(scenario: Scenario) -> SensedController:
 
 
 def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
-                 progress: Progress | None = None) -> RunResult:
+                 progress: Progress | None = None, loop: str = "auto") -> RunResult:
     """Run one scenario in this process and return everything it recorded (every sample).
 
     The master samples the plant's outputs at t_n = t0 + n h, calls the
@@ -72,6 +72,8 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
         Plant FMU to use instead of the scenario's.
     progress : callable, optional
         Called as ``progress(n, n_steps)`` about every 1 % of the run.
+    loop : {"auto", "python"}
+        As :func:`run_stream`: ``"python"`` runs the Python loop even where the C loop could.
 
     Raises
     ------
@@ -81,7 +83,7 @@ def run_scenario(scenario: Scenario, *, fmu: str | Path | None = None,
     from .stream import Recorder
 
     rec = Recorder(scenario, keep=True, every=1)
-    info = run_stream(scenario, rec.add, fmu=fmu, progress=progress)
+    info = run_stream(scenario, rec.add, fmu=fmu, progress=progress, loop=loop)
     rec.finish()
     return RunResult(scenario.name, rec.columns(),
                      run_metrics(scenario, info, rec.metrics.result(), rec.sanity.warnings(info["notes"])),
@@ -144,13 +146,17 @@ def open_plant(scenario: Scenario, path: Path) -> FMUPlant:
 
 def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
                progress: Progress | None = None, plant: FMUPlant | None = None,
-               chunk: int = CHUNK) -> dict:
+               chunk: int = CHUNK, loop: str = "auto") -> dict:
     """The co-simulation loop: run one scenario, handing the samples to ``sink`` in chunks.
 
     Each sample is one row of :data:`fatcosim.engine.derived.MEASURED` (what is measured
     or cannot be recomputed); ``sink`` gets a 2-D array of up to ``chunk`` rows as the run
     goes, and the rest when it ends (however it ends). The derived columns and the
     metrics are computed from the chunks (`fatcosim.engine.stream.Recorder`).
+
+    The loop runs in C (`fatcosim.engine.cloop`, the same rows to the last bit) when the
+    law has a C kernel, the sensor is perfect and the plant is a co-simulation FMU; else in
+    Python (:func:`_python_loop`, the definition). ``metrics.json`` says which (``loop``).
 
     Parameters
     ----------
@@ -160,11 +166,13 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
     fmu : path-like, optional
         Plant FMU to use instead of the scenario's.
     progress : callable, optional
-        ``progress(n, n_steps)`` about every 1 % of the run.
+        ``progress(n, n_steps)`` about every 1 % of the run (every chunk at the most).
     plant : FMUPlant, optional
         A plant already loaded for this scenario (`open_plant`), to be reused: it is
         (re)initialised here and only terminated at the end, not freed (the caller
         closes it). Default: one is made and freed here.
+    loop : {"auto", "python"}
+        ``"python"`` runs the Python loop whatever the law (for comparisons and benchmarks).
 
     Returns
     -------
@@ -172,13 +180,16 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
         ``reason`` (None when the run reached its end), ``t_fail``, ``interrupted``,
         ``n_done`` (samples), ``t_reached`` (time of the last sample), ``wall``,
         ``loop`` (seconds in the loop), ``has_truth``, ``fmu``, ``fmi_version``,
-        ``environment_sent``, ``notes``, ``log``.
+        ``environment_sent``, ``notes``, ``log``, ``run_info`` (with ``loop``: ``"c"`` or
+        ``"python"``, and ``loop_python_why`` when Python ran it).
 
     Raises
     ------
     PlantError
         If the FMU is missing, unusable or fails to initialise (nothing was run).
     """
+    if loop not in ("auto", "python"):
+        raise ValueError(f"loop must be 'auto' or 'python', not {loop!r}")
     run = scenario.run
     h, t0, N = run.step, run.start_time, run.n_steps
     path = Path(fmu) if fmu is not None else resolve_fmu(scenario)
@@ -191,70 +202,27 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
         if fmu_value is not None and fmu_value != value:
             plant.notes.append(f"controller.kinematics.{name} = {value:g} m, but the plant's "
                                f"{plant.fmu_parameter_name(name)} is {fmu_value:g}")
-    # one flat buffer of C doubles, a row per sample, handed to the sink every `chunk` rows:
-    # cheaper per sample than a numpy row assignment, and bounded in size
-    width = len(MEASURED)
-    rec = array("d")
-    append_row = rec.extend
-    last_in_chunk = chunk - 1
     has_truth = len(plant.output_names) > 9
-    ix_e = plant.output_names.index("x_e") if "x_e" in plant.output_names else None
-    ik_e = plant.output_names.index("k_e") if "k_e" in plant.output_names else None
-    max_f, max_tau, max_pos = run.max_force, run.max_torque, run.max_position_error
-    stride = max(1, N // 100)
-    reason, t_fail, n_done, interrupted = None, None, 0, False
+    limits = (run.max_force, run.max_torque, run.max_position_error)
+    state = {"reason": None, "t_fail": None, "n_done": 0, "interrupted": False}
+    why = "loop = 'python' was asked for" if loop == "python" else None
     wall0 = loop0 = _time.perf_counter()
     try:
         y = plant.initialize(t0, t0 + N * h)
-        weights = ctl.weights
+        if why is None:
+            from .cloop import why_not
+            why = why_not(ctl, plant)
         loop0 = _time.perf_counter()
-        for n in range(N + 1):
-            t = t0 + n * h
-            m = y[:]
-            if not math.isfinite(sum(m)):  # nan and inf propagate through the sum
-                bad = [name for name, v in zip(plant.output_names, m) if not math.isfinite(v)]
-                reason = f"non-finite plant output {', '.join(bad)}"
-            elif abs(m[8]) > max_f:
-                reason = f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {max_f:g} N"
-            tau1 = tau2 = math.nan
-            if reason is None:
-                tau1, tau2 = ctl.step(t, m)
-                if not (math.isfinite(tau1) and math.isfinite(tau2)):
-                    reason = "non-finite torque command"
-                elif abs(tau1) > max_tau or abs(tau2) > max_tau:
-                    reason = (f"torque command ({tau1:.4g}, {tau2:.4g}) N m exceeds "
-                              f"run.max_torque = {max_tau:g} N m")
-                elif abs(m[5] - ctl.y_d) > max_pos or (not ctl.contact and abs(m[4] - ctl.x_d) > max_pos):
-                    reason = f"position error exceeds run.max_position_error = {max_pos:g} m"
-            x_e = m[ix_e] if ix_e is not None else math.nan
-            k_e = m[ik_e] if ik_e is not None else math.nan
-            # the weights are zero until contact and integrate only in contact
-            w_norm, w6_norm = (weights.norm(), weights.stiffness_norm()) if ctl.contact else (0.0, 0.0)
-            append_row((t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
-                        ctl.xr_dot, ctl.yr_dot, ctl.z_x, ctl.z_y, ctl.omega_sum, w_norm, w6_norm,
-                        tau1, tau2, float(ctl.contact), ctl.f_m))
-            n_done = n + 1
-            if reason is not None:
-                t_fail = t
-                break
-            if n % chunk == last_in_chunk:
-                sink(np.frombuffer(rec, dtype=float).reshape(-1, width))
-                rec = array("d")
-                append_row = rec.extend
-            if progress is not None and n % stride == 0:
-                progress(n, N)
-            if n == N:
-                break
-            # the step ends exactly on the grid (t_n + (t_{n+1} - t_n) == t_{n+1}, Sterbenz), so
-            # the plant's output time is the controller's sample time, bit for bit: a profile
-            # jump at a sample is right-hand on both sides (t_n + h can be 1 ulp short)
-            y = plant.step(t, (t0 + (n + 1) * h) - t, tau1, tau2)
+        if why is None:
+            _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state)
+        else:
+            _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state)
     except PlantError as exc:
-        if n_done == 0:
+        if state["n_done"] == 0:
             raise
-        reason, t_fail = f"plant failed: {exc}", t0 + n_done * h
+        state["reason"], state["t_fail"] = f"plant failed: {exc}", t0 + state["n_done"] * h
     except KeyboardInterrupt:
-        reason, t_fail, interrupted = "interrupted by the user", t0 + n_done * h, True
+        state.update(reason="interrupted by the user", t_fail=t0 + state["n_done"] * h, interrupted=True)
     finally:
         try:
             if own_plant:
@@ -262,15 +230,127 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
             else:
                 plant.finish()
         finally:
-            if len(rec):  # the rest of the samples, however the loop ended
-                sink(np.frombuffer(rec, dtype=float).reshape(-1, width))
+            if state.get("flush") is not None:
+                state["flush"]()  # the rest of the samples, however the loop ended
     wall_end = _time.perf_counter()
+    reason, n_done = state["reason"], state["n_done"]
     if progress is not None and reason is None:
         progress(N, N)
-    return {"reason": reason, "t_fail": t_fail, "interrupted": interrupted, "n_done": n_done,
-            "t_reached": t0 + (n_done - 1) * h if n_done else None,
+    run_info = ctl.run_info()  # law, its source, sensor figures and seed
+    run_info["loop"] = "python" if why is not None else "c"
+    if why is not None:
+        run_info["loop_python_why"] = why
+    return {"reason": reason, "t_fail": state["t_fail"], "interrupted": state["interrupted"],
+            "n_done": n_done, "t_reached": t0 + (n_done - 1) * h if n_done else None,
             "wall": wall_end - wall0, "loop": wall_end - loop0, "has_truth": has_truth,
             "fmu": str(path), "fmi_version": plant.fmi_version,
             "environment_sent": plant.environment_sent, "notes": list(plant.notes),
-            "interface": plant.interface, "log": list(plant.log),
-            "run_info": ctl.run_info()}  # law, its source, sensor figures and seed
+            "interface": plant.interface, "log": list(plant.log), "run_info": run_info}
+
+
+def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state):
+    """The loop in C (`fatcosim.engine.cloop`): a chunk of samples per call; the sink, progress
+    and signals between chunks. Fills ``state`` as :func:`_python_loop` does."""
+    from .cloop import CLoop, RUNNING
+
+    loop = CLoop(ctl, plant, t0, h, N, limits, chunk)
+
+    def flush():
+        if loop.filled:
+            sink(loop.take())
+    state["flush"] = flush
+    stride = max(1, N // 100)
+    next_progress = 0
+    try:
+        while True:
+            stop = loop.run()
+            state["n_done"] = n_done = loop.n_done
+            flush()
+            if stop != RUNNING:
+                reason = loop.after_stop(stop)  # raises PlantError for a failed plant call
+                if reason is not None:
+                    state["reason"], state["t_fail"] = reason, t0 + (n_done - 1) * h
+                return
+            if progress is not None and n_done - 1 >= next_progress:
+                progress(n_done - 1, N)
+                next_progress = ((n_done - 1) // stride + 1) * stride
+    finally:
+        state["n_done"] = loop.n_done
+        # the wrapper's record of the last measurement, as after the Python loop
+        ctl.f_true = ctl.f_m = loop.state.f_m
+
+
+def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state):
+    """The loop in Python, one sample at a time: the definition the C loop repeats.
+
+    The master samples the plant's outputs at t_n = t0 + n h, calls the controller, and
+    holds its torques over [t_n, t_n + h] (zero-order hold). The run stops, keeping the
+    sample, when a measurement or a torque is not finite or exceeds its limit, or when the
+    position error does. ``y`` holds the plant's first outputs. Samples go to ``sink`` every
+    ``chunk`` rows; ``state["flush"]`` hands over the rest. ``state`` gets ``n_done`` as the
+    loop goes, and ``reason`` and ``t_fail`` when it stops early.
+    """
+    max_f, max_tau, max_pos = limits
+    # one flat buffer of C doubles, a row per sample, handed to the sink every `chunk` rows:
+    # cheaper per sample than a numpy row assignment, and bounded in size
+    width = len(MEASURED)
+    buf = [array("d")]
+
+    def flush():
+        if len(buf[0]):
+            rows, buf[0] = buf[0], array("d")
+            sink(np.frombuffer(rows, dtype=float).reshape(-1, width))
+    state["flush"] = flush
+    append_row = buf[0].extend
+    last_in_chunk = chunk - 1
+    names = plant.output_names
+    ix_e = names.index("x_e") if "x_e" in names else None
+    ik_e = names.index("k_e") if "k_e" in names else None
+    stride = max(1, N // 100)
+    law = ctl.law  # the law's own attributes: reading them through the sensor layer costs more
+    weights = law.weights
+    isfinite, nan = math.isfinite, math.nan
+    for n in range(N + 1):
+        t = t0 + n * h
+        m = y[:]
+        reason = None
+        if not isfinite(sum(m)):  # nan and inf propagate through the sum (and a sum can overflow)
+            bad = [name for name, v in zip(names, m) if not isfinite(v)]
+            if bad:
+                reason = f"non-finite plant output {', '.join(bad)}"
+        if reason is None and not -max_f <= m[8] <= max_f:
+            reason = f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {max_f:g} N"
+        tau1 = tau2 = nan
+        if reason is None:
+            tau1, tau2 = ctl.step(t, m)
+            if not (-max_tau <= tau1 <= max_tau and -max_tau <= tau2 <= max_tau):
+                if not (isfinite(tau1) and isfinite(tau2)):
+                    reason = "non-finite torque command"
+                else:
+                    reason = (f"torque command ({tau1:.4g}, {tau2:.4g}) N m exceeds "
+                              f"run.max_torque = {max_tau:g} N m")
+            elif abs(m[5] - law.y_d) > max_pos or (not law.contact and abs(m[4] - law.x_d) > max_pos):
+                reason = f"position error exceeds run.max_position_error = {max_pos:g} m"
+        x_e = m[ix_e] if ix_e is not None else nan
+        k_e = m[ik_e] if ik_e is not None else nan
+        contact = law.contact
+        # the weights are zero until contact and integrate only in contact
+        w_norm, w6_norm = (weights.norm(), weights.stiffness_norm()) if contact else (0.0, 0.0)
+        append_row((t, m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], x_e, k_e,
+                    law.xr_dot, law.yr_dot, law.z_x, law.z_y, law.omega_sum, w_norm, w6_norm,
+                    tau1, tau2, float(contact), ctl.f_m))
+        state["n_done"] = n + 1
+        if reason is not None:
+            state["reason"], state["t_fail"] = reason, t
+            return
+        if n % chunk == last_in_chunk:
+            flush()
+            append_row = buf[0].extend
+        if progress is not None and n % stride == 0:
+            progress(n, N)
+        if n == N:
+            return
+        # the step ends exactly on the grid (t_n + (t_{n+1} - t_n) == t_{n+1}, Sterbenz), so
+        # the plant's output time is the controller's sample time, bit for bit: a profile
+        # jump at a sample is right-hand on both sides (t_n + h can be 1 ulp short)
+        y = plant.step(t, (t0 + (n + 1) * h) - t, tau1, tau2)

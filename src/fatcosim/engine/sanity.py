@@ -30,6 +30,8 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
+from .derived import profile_values
+
 __all__ = ["SanityAccumulator", "sanity_warnings", "FORCE_EPS", "MIN_NEGATIVE",
            "KINEMATICS_TOL", "F_D_POINTS", "DEG"]
 
@@ -115,10 +117,11 @@ class SanityAccumulator:
         times = list(t[::step]) + [t[-1]]
         table = getattr(f_d, "table", ())
         times += [tt for tt, _ in table if t[0] <= tt <= t[-1]]
-        for tt in times:
-            v = f_d.value(float(tt))
-            if v > self.f_d_max:
-                self.f_d_max, self.t_f_d_max = v, float(tt)
+        # vectorised over the chunk (a Python call per point cost more than the rest of the checks)
+        v = profile_values(f_d, np.asarray(times, dtype=float))
+        i = int(np.argmax(v))  # the first of equal maxima, as a scan with ">" takes
+        if v[i] > self.f_d_max:
+            self.f_d_max, self.t_f_d_max = float(v[i]), float(times[i])
 
     # -- the verdict ----------------------------------------------------------------------
     def _fmu_name(self, contract: str) -> tuple[str, float]:

@@ -15,14 +15,32 @@ from typing import TextIO
 
 import numpy as np
 
-from .derived import derive
+from .derived import DERIVED, MEASURED, derive
 from .results import COLUMNS
 from .sanity import SanityAccumulator
 
-__all__ = ["MetricsAccumulator", "Recorder", "CSV_FORMAT"]
+__all__ = ["MetricsAccumulator", "Recorder", "CSV_FORMAT", "BATCH"]
 
 #: Number format of result.csv (as `fatcosim.engine.results.write_csv`).
 CSV_FORMAT = "%.12g"
+#: Rows the Recorder processes at once (about 0.75 MB).
+BATCH = 4096
+
+
+# result.csv's columns (COLUMNS) are the measured ones with the derived ones after k_e
+_SPLIT = MEASURED.index("k_e") + 1
+assert COLUMNS == MEASURED[:_SPLIT] + DERIVED + MEASURED[_SPLIT:], "COLUMNS and MEASURED disagree"
+
+
+def _table(rows: np.ndarray, cols: dict[str, np.ndarray]) -> np.ndarray:
+    """The rows in COLUMNS order: three block copies (a column at a time costs 4x as much)."""
+    n, k = len(rows), _SPLIT + len(DERIVED)
+    table = np.empty((n, len(COLUMNS)))
+    table[:, :_SPLIT] = rows[:, :_SPLIT]
+    for j, name in enumerate(DERIVED):
+        table[:, _SPLIT + j] = cols[name]
+    table[:, k:] = rows[:, _SPLIT:]
+    return table
 
 
 class MetricsAccumulator:
@@ -112,6 +130,14 @@ class Recorder:
         Samples received (before decimation).
     n_kept : int
         Rows kept (written) so far.
+    last_time : float or None
+        Time of the last sample received.
+
+    Chunks are processed :data:`BATCH` rows at a time: the derived columns, the metrics,
+    the checks and the CSV rows cost about 0.5 ms per call of numpy work whatever the
+    number of rows, more than 256 samples of the C loop. The rows received wait in
+    memory until then (a crash of the plant's process loses nothing that reached
+    here); :meth:`finish` processes the rest, so read the results after it.
     """
 
     def __init__(self, scenario, csv: TextIO | None = None, keep: bool = False,
@@ -126,26 +152,39 @@ class Recorder:
         self.n_samples = self.n_kept = 0
         self._kept: list[np.ndarray] = []
         self._last: np.ndarray | None = None  # the latest sample, if it was not kept
+        self._pending: list[np.ndarray] = []  # received, not yet processed
+        self._n_pending = 0
         self.last_time: float | None = None
         if csv is not None:
             csv.write(",".join(COLUMNS) + "\n")
 
     def add(self, rows: np.ndarray) -> None:
-        """One chunk of :data:`~fatcosim.engine.derived.MEASURED` rows."""
+        """One chunk of :data:`~fatcosim.engine.derived.MEASURED` rows (processed once
+        :data:`BATCH` rows are waiting, or at :meth:`finish`)."""
         rows = np.asarray(rows, dtype=float)
         if not rows.size:
             return
+        self._pending.append(rows)
+        self._n_pending += len(rows)
+        self.n_samples += len(rows)
+        self.last_time = float(rows[-1, 0])
+        if self._n_pending >= BATCH:
+            self._process()
+
+    def _process(self) -> None:
+        if not self._pending:
+            return
+        rows = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
+        self._pending, self._n_pending = [], 0
         cols = derive(rows, self.references)
         self.metrics.update(cols)
         for obs in self.observers:
             obs.update(cols)
-        table = np.column_stack([cols[c] for c in COLUMNS])
-        n0 = self.n_samples
-        idx = np.arange(n0, n0 + len(table))
+        table = _table(rows, cols)
+        n_end = self.n_samples - self._n_pending  # samples processed, these included
+        idx = np.arange(n_end - len(table), n_end)
         keep = table[idx % self.every == 0]
-        self.n_samples += len(table)
-        self.last_time = float(table[-1, 0])
-        self._last = None if (self.n_samples - 1) % self.every == 0 else table[-1:].copy()
+        self._last = None if (n_end - 1) % self.every == 0 else table[-1:].copy()
         self._emit(keep)
 
     def _emit(self, table: np.ndarray) -> None:
@@ -159,7 +198,9 @@ class Recorder:
             self._kept.append(table)
 
     def finish(self) -> None:
-        """Write the last sample if decimation skipped it (call once, at the end)."""
+        """Process the rows still waiting and write the last sample if decimation skipped it
+        (call once, at the end, before reading the metrics, checks or columns)."""
+        self._process()
         if self._last is not None:
             self._emit(self._last)
             self._last = None

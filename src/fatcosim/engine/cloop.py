@@ -1,0 +1,237 @@
+"""The master's closed loop in C, a chunk of samples per foreign call (``native/fat_loop.c``).
+
+`fatcosim.engine.master.run_stream` runs its loop here when it can: the law has a C kernel
+(`fatcosim.control.fast.FastFATController`: FAT or B0) and evaluates its profiles itself,
+the force sensor is perfect, and the plant is a co-simulation `FMUPlant` (FMI 2.0 or 3.0,
+factors and offsets included). Everything else (the reference controller, B1, B2, an
+imperfect sensor, profiles the kernel does not know, Model Exchange plants) runs the
+Python loop, which stays the definition: the C loop repeats it operation by operation and
+records the same rows to the last bit (tests/test_cloop.py), with the same stops and the
+same messages.
+
+Why: the Python loop costs about 9 us per step with the C controller, 2.5 times fmpy's
+own empty loop, and most of it is the interpreter between the foreign calls (the checks,
+the row, three ctypes calls into the FMU). In C a step costs what the plant and the
+controller cost (benchmarks/bench_loop.py). Python keeps what only it can do, between
+chunks of :data:`fatcosim.engine.master.CHUNK` samples: the streamed rows go to the sink
+(so a crash loses at most one chunk, as before), progress, Ctrl-C and SIGTERM (at most a
+chunk late: 256 samples are about 1 ms of CPU), and the error messages.
+
+A crash inside the plant costs the process either way (the same call from C as from
+ctypes), which is what the engine's child processes are for.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+
+from ..control.fast import FastFATController, KernelUnavailable, load_kernel
+from ..control.sensed import SensedController
+from ..plant.fmu import FMUPlant
+from .derived import MEASURED
+
+__all__ = ["CLoop", "LoopUnavailable", "why_not", "load_loop"]
+
+_D, _I, _L, _B = ctypes.c_double, ctypes.c_int32, ctypes.c_int64, ctypes.c_bool
+_V = ctypes.c_void_p
+
+# FatLoop.stop (fat_loop.h)
+RUNNING, END, OUTPUT_NONFINITE, FORCE, TORQUE_NONFINITE, TORQUE, POSITION, FMI, FMI3_STOPPED = range(9)
+
+
+class LoopUnavailable(RuntimeError):
+    """The C loop cannot be built or loaded here (the Python loop gives the same results)."""
+
+
+class _FatLoop(ctypes.Structure):
+    _fields_ = [
+        ("component", _V), ("set_real", _V), ("do_step", _V), ("get_real", _V),
+        ("vr_in", _V), ("vr_out", _V), ("y", _V), ("scale_idx", _V), ("scale_fo", _V),
+        ("in_scale", _D * 4), ("u", _D * 2),
+        ("fmi_version", _I), ("n_out", _I), ("n_scale", _I), ("has_in_scale", _I),
+        ("ctl", _V), ("ctl_step", _V), ("f_m", _D),
+        ("t0", _D), ("h", _D), ("max_f", _D), ("max_tau", _D), ("max_pos", _D),
+        ("n", _L), ("N", _L), ("ix_e", _I), ("ik_e", _I),
+        ("rows", _V), ("filled", _L), ("capacity", _L),
+        ("stop", _I), ("fmi_status", _I), ("fmi_function", _I), ("pad0_", _I),
+        ("fail_t", _D), ("fail_h", _D),
+        ("event", _B), ("term", _B), ("early", _B), ("pad1_", _B), ("last_time", _D),
+    ]
+
+
+_run = None
+
+
+def load_loop():
+    """The compiled loop's ``fl_run`` (built on first use; once per process).
+
+    Raises
+    ------
+    LoopUnavailable
+        No C compiler, a failed build, or a library whose struct layout differs from ours.
+    """
+    global _run
+    if _run is None:
+        from ..native import NativeBuildError, library
+        try:
+            path = library("fat_engine").ensure()
+            lib = ctypes.PyDLL(str(path))  # keeps the GIL: the FMU's logger calls back into Python
+        except (NativeBuildError, OSError) as exc:
+            raise LoopUnavailable(f"the engine's C loop is unavailable: {exc}") from None
+        layout = lib.fl_layout
+        layout.argtypes, layout.restype = [ctypes.c_char_p], ctypes.c_long
+        checks = [("sizeof", ctypes.sizeof(_FatLoop)), ("width", len(MEASURED))]
+        checks += [(n, getattr(_FatLoop, n).offset) for n, _ in _FatLoop._fields_]
+        bad = [f"{name} (C {layout(name.encode())}, Python {off})" for name, off in checks
+               if layout(name.encode()) != off]
+        if bad:
+            raise LoopUnavailable(f"{path}: struct layout differs from cloop.py: {', '.join(bad)}")
+        run = lib.fl_run
+        run.argtypes, run.restype = [ctypes.c_void_p], ctypes.c_int
+        _run = run
+    return _run
+
+
+def _defined_in(f, cls, name: str) -> bool:
+    """True if function ``f`` is ``cls.name`` as its module defines it (not a replacement made
+    later, on the class or the object: a test or an experiment that patches a step must
+    reach the run through Python)."""
+    return (getattr(f, "__module__", None) == cls.__module__
+            and getattr(f, "__qualname__", None) == f"{cls.__name__}.{name}")
+
+
+def _bound(obj, attr: str):
+    return getattr(getattr(obj, attr, None), "__func__", None)
+
+
+def why_not(ctl, plant) -> str | None:
+    """Why this controller and plant must run the Python loop (None: the C loop can run them)."""
+    if (type(ctl) is not SensedController or not ctl.sensor.perfect
+            or not _defined_in(_bound(ctl, "step"), SensedController, "_step_perfect")):
+        return "the force sensor is not perfect (its model is Python)"
+    law = ctl.law
+    if (type(law) is not FastFATController
+            or not _defined_in(_bound(ctl, "_step"), FastFATController, "step")
+            or not _defined_in(_bound(law, "step"), FastFATController, "step")):
+        return (f"controller.law {ctl.name!r} with implementation "
+                f"{getattr(law, 'implementation', 'reference')!r} has no C kernel")
+    if law._given:
+        return "a reference profile the kernel does not evaluate itself"
+    if type(plant) is not FMUPlant or plant.interface != "cs":
+        return "the plant is not a co-simulation FMU driven by FMUPlant"
+    step = _bound(plant, "step")
+    if not (_defined_in(step, FMUPlant, "_step2") or _defined_in(step, FMUPlant, "_step3")):
+        return "the plant's step is not FMUPlant's own"
+    try:
+        load_loop()
+        load_kernel()
+    except (LoopUnavailable, KernelUnavailable) as exc:
+        return str(exc)
+    return None
+
+
+def _address(f) -> int:
+    return ctypes.cast(f, ctypes.c_void_p).value
+
+
+class CLoop:
+    """One run's loop state: :meth:`run` records up to ``chunk`` samples per call.
+
+    Parameters
+    ----------
+    ctl : SensedController
+        Around a `FastFATController`, with a perfect sensor (see :func:`why_not`).
+    plant : FMUPlant
+        Initialised: ``plant.y`` holds the outputs at ``t0``.
+    t0, h, N : float, float, int
+        The grid t_n = t0 + n h, n = 0 .. N.
+    limits : (float, float, float)
+        ``run.max_force``, ``run.max_torque``, ``run.max_position_error``.
+    chunk : int
+        Rows per buffer (per call of :meth:`run`).
+    """
+
+    def __init__(self, ctl, plant: FMUPlant, t0: float, h: float, N: int,
+                 limits: tuple[float, float, float], chunk: int) -> None:
+        self._run = load_loop()
+        self.ctl, self.plant, self.law = ctl, plant, ctl.law
+        L = self.state = _FatLoop()
+        self._addr = ctypes.addressof(L)
+        L.component = plant._c if isinstance(plant._c, int) else ctypes.cast(plant._c, _V).value
+        L.set_real, L.do_step, L.get_real = (_address(f) for f in (plant._set_real, plant._do_step,
+                                                                  plant._get_real))
+        L.vr_in, L.vr_out, L.y = (ctypes.addressof(a) for a in (plant._vr_in, plant._vr_out, plant.y))
+        scale = plant._out_scale
+        self._idx = (ctypes.c_int32 * max(1, len(scale)))(*(i for i, _, _ in scale))
+        self._fo = (ctypes.c_double * max(1, 2 * len(scale)))(*(v for _, f, o in scale for v in (f, o)))
+        L.scale_idx, L.scale_fo, L.n_scale = ctypes.addressof(self._idx), ctypes.addressof(self._fo), len(scale)
+        if plant._in_scale is not None:
+            L.has_in_scale, L.in_scale[:] = 1, plant._in_scale
+        L.fmi_version, L.n_out = plant.fmi_version, plant._n_out
+        L.ctl, L.ctl_step = ctypes.addressof(self.law), _address(load_kernel())
+        L.f_m = ctl.f_m
+        L.t0, L.h, L.N, L.n = t0, h, N, 0
+        L.max_f, L.max_tau, L.max_pos = limits
+        names = plant.output_names
+        L.ix_e = names.index("x_e") if "x_e" in names else -1
+        L.ik_e = names.index("k_e") if "k_e" in names else -1
+        self.chunk = int(chunk)
+        self._new_buffer()
+
+    def _new_buffer(self) -> None:
+        self.buffer = np.empty((self.chunk, len(MEASURED)))
+        L = self.state
+        L.rows, L.filled, L.capacity = self.buffer.ctypes.data, 0, self.chunk
+
+    @property
+    def n_done(self) -> int:
+        """Samples recorded so far."""
+        return self.state.n
+
+    def run(self) -> int:
+        """Record samples until the buffer is full or the run stops; the stop code (``RUNNING``: full)."""
+        return self._run(self._addr)
+
+    def take(self) -> np.ndarray:
+        """The rows recorded since the last take (a fresh buffer follows)."""
+        rows = self.buffer[: self.state.filled]
+        self._new_buffer()
+        return rows
+
+    @property
+    def filled(self) -> int:
+        """Rows in the buffer not yet taken."""
+        return self.state.filled
+
+    def after_stop(self, stop: int) -> str | None:
+        """The Python loop's ``reason`` for a stop (raises the plant's `PlantError` for an FMI failure).
+
+        The controller's sample of a stopped run is the law's state, so the messages read the
+        same numbers the Python loop reads.
+        """
+        L, law, plant = self.state, self.law, self.plant
+        m = plant.y
+        if stop == OUTPUT_NONFINITE:
+            bad = [name for name, v in zip(plant.output_names, m) if not math.isfinite(v)]
+            return f"non-finite plant output {', '.join(bad)}"
+        if stop == FORCE:
+            return f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {L.max_f:g} N"
+        if stop == TORQUE_NONFINITE:
+            return "non-finite torque command"
+        if stop == TORQUE:
+            return (f"torque command ({law.tau1:.4g}, {law.tau2:.4g}) N m exceeds "
+                    f"run.max_torque = {L.max_tau:g} N m")
+        if stop == POSITION:
+            return f"position error exceeds run.max_position_error = {L.max_pos:g} m"
+        if stop == FMI:
+            plant._check(L.fmi_status, plant._names[L.fmi_function])
+        if stop == FMI3_STOPPED:
+            plant._term.value, plant._early.value = L.term, L.early
+            plant._last_time.value = L.last_time
+            plant._stopped(L.fail_t, L.fail_h)
+        if stop in (FMI, FMI3_STOPPED):  # pragma: no cover - _check/_stopped raise
+            raise AssertionError(f"C loop stop {stop} without a plant error")
+        return None
