@@ -9,11 +9,11 @@ R repetitions (the least disturbed one); the spread (worst / best) is printed be
 In-process, scenario paper/4.1_ke40k at h = 1 ms, N steps:
 - parts: plant stepping (fmi2DoStep alone), FMU I/O (fmi2SetReal of the torques + fmi2GetReal
   of the outputs), the controller alone on a recorded closed-loop trace (reference and fast);
-- whole closed loop: fatcosim.engine.master.run_scenario, reference and fast controller,
-  timed for N and 2N steps and differenced, so that set-up (extracting the FMU, building the
-  controller) and tear-down cancel and what is left is the cost of a step;
-- trimmed master (a prototype, not the master): the same loop with the overheads that
-  docs/performance.md lists removed, to show what the master integration can still gain;
+- whole closed loop: fatcosim.engine.master.run_scenario (recording every sample in memory,
+  the derived columns, metrics and checks included): the reference controller, and the fast
+  controller on the Python loop and on the C loop (the default), timed for N and 2N steps
+  and differenced, so that set-up (extracting the FMU, building the controller) and
+  tear-down cancel and what is left is the cost of a step;
 - fmpy's bare loop: fmpy.simulate_fmu with output=[] and no callback, nothing recorded,
   differenced the same way;
 - the C floor: tests/fmi_harness.c, a C loop over the same three FMI calls per step.
@@ -39,10 +39,10 @@ import subprocess
 import sys
 import tempfile
 import time
-from array import array
 from pathlib import Path
 
 import fmpy
+import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +53,7 @@ from fatcosim.control.controller import FATController  # noqa: E402
 from fatcosim.control.fast import FastFATController  # noqa: E402
 from fatcosim.engine.master import make_controller, run_scenario  # noqa: E402
 from fatcosim.plant.build import ensure_fmu  # noqa: E402
-from fatcosim.plant.fmu import CONTRACT_OUTPUTS, FMUPlant  # noqa: E402
+from fatcosim.plant.fmu import CONTRACT_OUTPUTS  # noqa: E402
 from fatcosim.scenario.schema import env_parameters, load_scenario  # noqa: E402
 
 H = 1e-3
@@ -91,109 +91,9 @@ def bare_fmpy(fmu_path: Path, s, stop: float, h: float, output: list | None = ()
                       start_values=start_values(s), output=None if output is None else list(output))
 
 
-def trimmed_loop(s, fmu_path: Path) -> int:
-    """Prototype of the master loop with the overheads of docs/performance.md removed.
-
-    Not the master (engine/master.py, owned by the execution layer): the same plant wrapper,
-    controller and limits, but it (1) checks the limits with one chained comparison per
-    quantity (NaN fails every comparison, so finiteness comes free for the checked values;
-    the rest is one sum per step), (2) reads the weight norms the fast kernel computed
-    (``ctl.w_norm``, ``ctl.w6_norm``) instead of calling ``weights.norm()``, and (3) records
-    only what cannot be recomputed: the
-    plant outputs, the torques and the controller state xr_dot, yr_dot, omega_sum and the
-    weight norms (e_f, e_y, x_d, y_d, f_d follow from t and the profiles, vectorised after
-    the run). Returns the number of samples.
-    """
-    run = s.run
-    h, t0, N = run.step, run.start_time, run.n_steps
-    ctl = make_controller(s)
-    plant = FMUPlant(fmu_path, s.plant.parameters, environment=env_parameters(s))
-    rec = array("d")
-    put = rec.extend
-    max_f, max_tau, max_pos = run.max_force, run.max_torque, run.max_position_error
-    try:
-        y = plant.initialize(t0, t0 + N * h)
-        step, pstep = ctl.step, plant.step
-        ctl = ctl.law  # the attributes straight from the law, not through SensedController's properties
-        for n in range(N + 1):
-            t = t0 + n * h
-            m = y[:]  # one C-level copy to a list: every later read of a list item is cheaper
-            if not (-max_f <= m[8] <= max_f) or not math.isfinite(sum(m)):
-                break
-            tau1, tau2 = step(t, m)
-            if not (-max_tau <= tau1 <= max_tau and -max_tau <= tau2 <= max_tau
-                    and -max_pos <= m[5] - ctl.y_d <= max_pos
-                    and (ctl.contact or -max_pos <= m[4] - ctl.x_d <= max_pos)):
-                break
-            put(m)
-            put((tau1, tau2, ctl.xr_dot, ctl.yr_dot, ctl.omega_sum, ctl.w_norm, ctl.w6_norm,
-                 ctl.contact))
-            if n == N:
-                break
-            y = pstep(t, (t0 + (n + 1) * h) - t, tau1, tau2)  # ends on the grid, as the master
-    finally:
-        plant.close()
-    return len(rec)
-
-
-_CHUNK_LIB = None
-
-
-def chunk_library():
-    """benchmarks/chunk_loop.c compiled (once per run) against fmpy's FMI headers and fat_kernel.h."""
-    global _CHUNK_LIB
-    if _CHUNK_LIB is None:
-        from fatcosim import native
-        from fatcosim.plant import build
-        tmp = tempfile.mkdtemp(prefix="bench-chunk-")
-        so = Path(tmp) / "chunk_loop.so"
-        subprocess.run([*build._compiler(None), *native.CFLAGS, "-I", str(build.fmi_headers_dir()),
-                        "-I", str(native.library("fat_kernel").folder), str(ROOT / "benchmarks/chunk_loop.c"),
-                        "-o", str(so), "-lm"], check=True)
-        f = ctypes.CDLL(str(so)).chunk_run
-        vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
-        f.argtypes = [vp] * 8 + [lg, vp, db, db, lg, lg, lg, db, db, db, vp, vp]
-        f.restype = lg
-        _CHUNK_LIB = f
-    return _CHUNK_LIB
-
-
-def chunk_loop(s, fmu_path: Path, chunk: int = 1000):
-    """Prototype: the closed loop a chunk of samples per foreign call (benchmarks/chunk_loop.c),
-    recording what trimmed_loop records. Returns the recorded rows (numpy, one per sample)."""
-    import numpy as np
-    from fatcosim.control import fast
-    run_chunk = chunk_library()
-    run = s.run
-    h, t0, N = run.step, run.start_time, run.n_steps
-    ctl = make_controller(s).law  # the kernel's state (a perfect sensor: f_m = f_e)
-    plant = FMUPlant(fmu_path, s.plant.parameters, environment=env_parameters(s))
-    ptr = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
-    try:
-        y = plant.initialize(t0, t0 + N * h)
-        dll = plant._fmu.dll
-        fns = (ptr(fast.load_kernel()), ptr(dll.fmi2SetReal), ptr(dll.fmi2DoStep), ptr(dll.fmi2GetReal))
-        n_out = len(y)
-        buf = np.empty((chunk, n_out + 8))
-        status = ctypes.c_int()
-        chunks, n = [], 0
-        while n <= N:
-            k = run_chunk(ctypes.addressof(ctl), *fns, plant._c, plant._vr_in, plant._vr_out, n_out, y, t0, h,
-                          n, chunk, N, run.max_force, run.max_torque, run.max_position_error,
-                          buf.ctypes.data, ctypes.byref(status))
-            chunks.append(buf[:k].copy())
-            n += k
-            if status.value or k < chunk:
-                break
-    finally:
-        plant.close()
-    return np.concatenate(chunks)
-
-
 def in_process(fmu_path: Path, N: int, R: int) -> dict[str, tuple[float, float]]:
     """Seconds per step (best, worst) of each part and each loop."""
     s = scenario(SCENARIO, N * H)
-    s2 = scenario(SCENARIO, 2 * N * H)
     params = start_values(s)
     md = fmpy.read_model_description(str(fmu_path))
     vrs = {v.name: v.valueReference for v in md.modelVariables}
@@ -239,11 +139,10 @@ def in_process(fmu_path: Path, N: int, R: int) -> dict[str, tuple[float, float]]
         shutil.rmtree(unzip, ignore_errors=True)
 
     trace = run_scenario(s, fmu=fmu_path).columns
-    rows = chunk_loop(s, fmu_path)
-    same = all((rows[:, i] == trace[name]).all() for i, name in enumerate(CONTRACT_OUTPUTS)) and \
-        (rows[:, 11] == trace["tau1"]).all() and (rows[:, 15] == trace["omega_sum"]).all()
-    print(f"  (chunked C loop prototype: {len(rows)} samples, outputs, torques and omega_sum "
-          f"{'bit-identical to' if same else 'DIFFERENT from'} run_scenario's)")
+    ref = run_scenario(s, fmu=fmu_path, loop="python").columns
+    same = all(np.array_equal(trace[k], ref[k], equal_nan=True) for k in trace)
+    print(f"  (the C loop's {len(trace['time'])} samples are "
+          f"{'bit-identical to' if same else 'DIFFERENT from'} the Python loop's, every column)")
     meas = list(zip(*(trace[n].tolist() for n in CONTRACT_OUTPUTS)))  # Python floats, as the master passes
     times = trace["time"].tolist()
     r = s.references
@@ -268,10 +167,6 @@ def in_process(fmu_path: Path, N: int, R: int) -> dict[str, tuple[float, float]]
         name = f"closed loop, {impl}" + (", C loop" if loop == "auto" else ", Python loop")
         out[name] = differenced(lambda a=a, loop=loop: run_scenario(a, fmu=fmu_path, loop=loop),
                                 lambda b=b, loop=loop: run_scenario(b, fmu=fmu_path, loop=loop))
-    out["trimmed master, fast (prototype)"] = differenced(lambda: trimmed_loop(s, fmu_path),
-                                                          lambda: trimmed_loop(s2, fmu_path))
-    out["chunked C loop, fast (prototype)"] = differenced(lambda: chunk_loop(s, fmu_path),
-                                                          lambda: chunk_loop(s2, fmu_path))
     out["fmpy, all outputs recorded"] = differenced(lambda: bare_fmpy(fmu_path, s, N * H, H, None),
                                                     lambda: bare_fmpy(fmu_path, s, 2 * N * H, H, None))
     out["fmpy bare loop"] = differenced(lambda: bare_fmpy(fmu_path, s, N * H, H),

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Callable
 
 __all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler",
-           "library"]
+           "fmi_headers_dir", "library"]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -84,8 +84,14 @@ def _suffix() -> str:
     return ".dylib" if sys.platform == "darwin" else ".so"
 
 
+def fmi_headers_dir() -> Path:
+    """The FMI headers shipped with fmpy (``fmpy/c-code``; never copied into the repository)."""
+    import fmpy
+
+    return Path(fmpy.__file__).resolve().parent / "c-code"
+
+
 def _fmi_headers() -> list[Path]:
-    from .plant.build import fmi_headers_dir
     return [fmi_headers_dir()]
 
 

@@ -114,11 +114,11 @@ class SanityAccumulator:
     def _f_d(self, t: np.ndarray) -> None:
         f_d = self.scenario.references.f_d
         step = max(1, t.size // F_D_POINTS)
-        times = list(t[::step]) + [t[-1]]
         table = getattr(f_d, "table", ())
-        times += [tt for tt, _ in table if t[0] <= tt <= t[-1]]
+        rows = [tt for tt, _ in table if t[0] <= tt <= t[-1]]
+        times = np.concatenate((t[::step], t[-1:], np.asarray(rows, dtype=float)))
         # vectorised over the chunk (a Python call per point cost more than the rest of the checks)
-        v = profile_values(f_d, np.asarray(times, dtype=float))
+        v = profile_values(f_d, times)
         i = int(np.argmax(v))  # the first of equal maxima, as a scan with ">" takes
         if v[i] > self.f_d_max:
             self.f_d_max, self.t_f_d_max = float(v[i]), float(times[i])

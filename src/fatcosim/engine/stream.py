@@ -180,11 +180,16 @@ class Recorder:
         self.metrics.update(cols)
         for obs in self.observers:
             obs.update(cols)
-        table = _table(rows, cols)
         n_end = self.n_samples - self._n_pending  # samples processed, these included
-        idx = np.arange(n_end - len(table), n_end)
-        keep = table[idx % self.every == 0]
-        self._last = None if (n_end - 1) % self.every == 0 else table[-1:].copy()
+        n0 = n_end - len(rows)
+        if self.every == 1:
+            keep = _table(rows, cols)
+        else:  # only the kept rows are put together (the paper-gain runs keep 1 in 100)
+            first = (-n0) % self.every
+            sel = slice(first, None, self.every)
+            keep = _table(rows[sel], {name: cols[name][sel] for name in DERIVED})
+        last = (n_end - 1) % self.every != 0
+        self._last = _table(rows[-1:], {name: cols[name][-1:] for name in DERIVED}) if last else None
         self._emit(keep)
 
     def _emit(self, table: np.ndarray) -> None:

@@ -83,10 +83,9 @@ class BuildError(RuntimeError):
 
 
 def fmi_headers_dir() -> Path:
-    """The FMI 2.0 headers shipped with fmpy (never copied into the repository)."""
-    import fmpy
-
-    return Path(fmpy.__file__).resolve().parent / "c-code"
+    """The FMI headers shipped with fmpy (never copied into the repository)."""
+    from ..native import fmi_headers_dir as headers
+    return headers()
 
 
 def _platform() -> tuple[str, str]:
