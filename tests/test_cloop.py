@@ -238,3 +238,20 @@ def test_two_loops_in_one_process_do_not_interfere(plant_fmu):
     for name, chunks in rows.items():
         got = np.concatenate(chunks)
         assert np.array_equal(got[:, 9], alone[name]["f_e"]) and np.array_equal(got[:, 19], alone[name]["tau1"])
+
+
+def test_a_slow_plant_still_hands_back_control_in_time(fault_fmus):
+    """The 'slow' plant takes 20 ms a step from t = 0.3 s: a chunk of 256 steps would take 5 s.
+    The C loop returns after 20 ms of wall time (checked every 4 steps), so an interruption
+    from progress (as Ctrl-C between two calls) lands within a few samples, not at the chunk's end."""
+    s = load_scenario(PAPER / "4.1_ke40k.toml")
+
+    def progress(n, N):
+        if n >= 305:
+            raise KeyboardInterrupt
+
+    got = []
+    info = run_stream(s, lambda rows: got.append(len(rows)), fmu=fault_fmus["slow"], progress=progress)
+    assert info["run_info"]["loop"] == "c" and info["interrupted"]
+    assert 305 < info["n_done"] <= 320  # 4 steps of 20 ms per call, plus the stride of progress
+    assert sum(got) == info["n_done"] and got[0] == 256  # nothing lost: the partial chunk is flushed

@@ -14,8 +14,9 @@ own empty loop, and most of it is the interpreter between the foreign calls (the
 the row, three ctypes calls into the FMU). In C a step costs what the plant and the
 controller cost (benchmarks/bench_loop.py). Python keeps what only it can do, between
 chunks of :data:`fatcosim.engine.master.CHUNK` samples: the streamed rows go to the sink
-(so a crash loses at most one chunk, as before), progress, Ctrl-C and SIGTERM (at most a
-chunk late: 256 samples are about 1 ms of CPU), and the error messages.
+(so a crash loses at most one chunk, as before), progress, Ctrl-C and SIGTERM (the C loop
+hands back control after 20 ms of wall time even when a slow plant has not filled the
+chunk yet), and the error messages.
 
 A crash inside the plant costs the process either way (the same call from C as from
 ctypes), which is what the engine's child processes are for.
@@ -55,7 +56,7 @@ class _FatLoop(ctypes.Structure):
         ("ctl", _V), ("ctl_step", _V), ("f_m", _D),
         ("t0", _D), ("h", _D), ("max_f", _D), ("max_tau", _D), ("max_pos", _D),
         ("n", _L), ("N", _L), ("ix_e", _I), ("ik_e", _I),
-        ("rows", _V), ("filled", _L), ("capacity", _L),
+        ("rows", _V), ("filled", _L), ("capacity", _L), ("max_wall_s", _D),
         ("stop", _I), ("fmi_status", _I), ("fmi_function", _I), ("pad0_", _I),
         ("fail_t", _D), ("fail_h", _D),
         ("event", _B), ("term", _B), ("early", _B), ("pad1_", _B), ("last_time", _D),
@@ -151,11 +152,15 @@ class CLoop:
     limits : (float, float, float)
         ``run.max_force``, ``run.max_torque``, ``run.max_position_error``.
     chunk : int
-        Rows per buffer (per call of :meth:`run`).
+        Rows per buffer.
+    max_wall_s : float
+        A call of :meth:`run` returns after this much wall time even if the buffer is not
+        full (0: only when full), so that signals and progress are seen in time however
+        slow the plant is.
     """
 
     def __init__(self, ctl, plant: FMUPlant, t0: float, h: float, N: int,
-                 limits: tuple[float, float, float], chunk: int) -> None:
+                 limits: tuple[float, float, float], chunk: int, max_wall_s: float = 0.02) -> None:
         self._run = load_loop()
         self.ctl, self.plant, self.law = ctl, plant, ctl.law
         L = self.state = _FatLoop()
@@ -179,6 +184,7 @@ class CLoop:
         L.ix_e = names.index("x_e") if "x_e" in names else -1
         L.ik_e = names.index("k_e") if "k_e" in names else -1
         self.chunk = int(chunk)
+        L.max_wall_s = max_wall_s
         self._new_buffer()
 
     def _new_buffer(self) -> None:
@@ -192,8 +198,14 @@ class CLoop:
         return self.state.n
 
     def run(self) -> int:
-        """Record samples until the buffer is full or the run stops; the stop code (``RUNNING``: full)."""
+        """Record samples until the buffer is full, the run stops or ``max_wall_s`` has passed;
+        the stop code (``RUNNING``: the run goes on)."""
         return self._run(self._addr)
+
+    @property
+    def full(self) -> bool:
+        """True when the buffer holds ``chunk`` rows."""
+        return self.state.filled >= self.chunk
 
     def take(self) -> np.ndarray:
         """The rows recorded since the last take (a fresh buffer follows)."""

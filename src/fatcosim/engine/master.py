@@ -263,9 +263,10 @@ def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state):
     next_progress = 0
     try:
         while True:
-            stop = loop.run()
+            stop = loop.run()  # returns at least every 20 ms: signals are seen in time
             state["n_done"] = n_done = loop.n_done
-            flush()
+            if loop.full or stop != RUNNING:
+                flush()
             if stop != RUNNING:
                 reason = loop.after_stop(stop)  # raises PlantError for a failed plant call
                 if reason is not None:
@@ -307,7 +308,8 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state):
     ix_e = names.index("x_e") if "x_e" in names else None
     ik_e = names.index("k_e") if "k_e" in names else None
     stride = max(1, N // 100)
-    law = ctl.law  # the law's own attributes: reading them through the sensor layer costs more
+    # the law's own attributes: reading them through the sensor layer costs more
+    law = getattr(ctl, "law", ctl)
     weights = law.weights
     isfinite, nan = math.isfinite, math.nan
     for n in range(N + 1):

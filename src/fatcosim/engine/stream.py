@@ -11,6 +11,7 @@ and/or keeps them in memory. Memory is one chunk plus what is kept, whatever the
 from __future__ import annotations
 
 import math
+import time
 from typing import TextIO
 
 import numpy as np
@@ -20,10 +21,12 @@ from .derived import DERIVED, MEASURED, derive
 from .results import COLUMNS
 from .sanity import SanityAccumulator
 
-__all__ = ["MetricsAccumulator", "Recorder", "CSV_FORMAT", "BATCH"]
+__all__ = ["MetricsAccumulator", "Recorder", "CSV_FORMAT", "BATCH", "FLUSH_S"]
 
 #: Rows the Recorder processes at once (about 0.75 MB).
 BATCH = 4096
+#: The longest the Recorder holds received rows back [s] (wall time).
+FLUSH_S = 0.1
 
 
 # result.csv's columns (COLUMNS) are the measured ones with the derived ones after k_e
@@ -132,10 +135,14 @@ class Recorder:
         Time of the last sample received.
 
     Chunks are processed :data:`BATCH` rows at a time: the derived columns, the metrics,
-    the checks and the CSV rows cost about 0.5 ms per call of numpy work whatever the
-    number of rows, more than 256 samples of the C loop. The rows received wait in
-    memory until then (a crash of the plant's process loses nothing that reached
-    here); :meth:`finish` processes the rest, so read the results after it.
+    the checks and the CSV rows cost about 0.5 ms per call of numpy work whatever the number
+    of rows, more than 256 samples of the C loop take. The rows received wait in memory
+    until :data:`BATCH` rows are waiting (a crash of the plant's process loses nothing
+    that reached here). When :data:`FLUSH_S` seconds pass first, the waiting rows are
+    derived and written ahead (so the CSV on disk is never more than that behind the run,
+    in the chunks as they came), while the metrics and checks still wait for the batch: the
+    figures depend on the samples only, never on the wall clock. :meth:`finish` processes
+    the rest, so read the results after it.
     """
 
     def __init__(self, scenario, csv: TextIO | None = None, keep: bool = False,
@@ -150,15 +157,18 @@ class Recorder:
         self.n_samples = self.n_kept = 0
         self._kept: list[np.ndarray] = []
         self._last: np.ndarray | None = None  # the latest sample, if it was not kept
-        self._pending: list[np.ndarray] = []  # received, not yet processed
-        self._n_pending = 0
+        self._pending: list[np.ndarray] = []  # received, not yet derived nor written
+        self._derived: list[dict[str, np.ndarray]] = []  # written, not yet in the metrics
+        self._n_pending = 0  # samples not yet in the metrics
+        self._n_written = 0  # samples derived (and kept or written as decimation says)
+        self._written_at = time.monotonic()
         self.last_time: float | None = None
         if csv is not None:
             csv.write(",".join(COLUMNS) + "\n")
 
     def add(self, rows: np.ndarray) -> None:
-        """One chunk of :data:`~fatcosim.engine.derived.MEASURED` rows (processed once
-        :data:`BATCH` rows are waiting, or at :meth:`finish`)."""
+        """One chunk of :data:`~fatcosim.engine.derived.MEASURED` rows (accounted once
+        :data:`BATCH` rows are waiting, written ahead after :data:`FLUSH_S` seconds)."""
         rows = np.asarray(rows, dtype=float)
         if not rows.size:
             return
@@ -168,27 +178,40 @@ class Recorder:
         self.last_time = float(rows[-1, 0])
         if self._n_pending >= BATCH:
             self._process()
+        elif time.monotonic() - self._written_at >= FLUSH_S:
+            self._write_ahead()
 
-    def _process(self) -> None:
+    def _write_ahead(self) -> None:
+        """Derive and write (or keep) the rows not written yet; their metrics and checks wait
+        for the batch, so that the figures never depend on when this ran."""
+        self._written_at = time.monotonic()
         if not self._pending:
             return
         rows = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
-        self._pending, self._n_pending = [], 0
+        self._pending = []
         cols = derive(rows, self.references)
-        self.metrics.update(cols)
-        for obs in self.observers:
-            obs.update(cols)
-        n_end = self.n_samples - self._n_pending  # samples processed, these included
-        n0 = n_end - len(rows)
+        self._derived.append(cols)
+        n0 = self._n_written
+        self._n_written += len(rows)
         if self.every == 1:
             keep = _table(rows, cols)
         else:  # only the kept rows are put together (the paper-gain runs keep 1 in 100)
-            first = (-n0) % self.every
-            sel = slice(first, None, self.every)
+            sel = slice((-n0) % self.every, None, self.every)
             keep = _table(rows[sel], {name: cols[name][sel] for name in DERIVED})
-        last = (n_end - 1) % self.every != 0
+        last = (self._n_written - 1) % self.every != 0
         self._last = _table(rows[-1:], {name: cols[name][-1:] for name in DERIVED}) if last else None
         self._emit(keep)
+
+    def _process(self) -> None:
+        """Write what is waiting, then account the batch: metrics and checks over all its rows."""
+        self._write_ahead()
+        if not self._derived:
+            return
+        parts, self._derived, self._n_pending = self._derived, [], 0
+        cols = parts[0] if len(parts) == 1 else {k: np.concatenate([c[k] for c in parts]) for k in parts[0]}
+        self.metrics.update(cols)
+        for obs in self.observers:
+            obs.update(cols)
 
     def _emit(self, table: np.ndarray) -> None:
         if not len(table):

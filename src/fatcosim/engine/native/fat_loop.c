@@ -1,7 +1,10 @@
 /* The master's closed loop for a chunk of samples: see fat_loop.h. */
 
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
@@ -84,13 +87,22 @@ static int plant_step(FatLoop *L, double t, double h, double tau1, double tau2) 
     return FL_RUNNING;
 }
 
-/* Run samples from L->n until the row buffer is full or the run stops; L->stop says which
-   (FL_RUNNING: full). Returns L->stop. */
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Run samples from L->n until the row buffer is full, the run stops, or (max_wall_s > 0)
+   that much wall time has passed, so that Python sees signals in time even with a slow
+   plant; L->stop says why (FL_RUNNING: full or out of time). Returns L->stop. */
 API int fl_run(FatLoop *L) {
     FatState *s = L->ctl;
     double *y = L->y;
+    const double deadline = L->max_wall_s > 0.0 ? now_s() + L->max_wall_s : 0.0;
     L->stop = FL_RUNNING;
-    while (L->filled < L->capacity) {
+    for (int64_t k = 1; L->filled < L->capacity; k++) {
+        if (deadline > 0.0 && k % 4 == 0 && now_s() >= deadline) break;
         const int64_t n = L->n;
         const double t = L->t0 + (double)n * L->h;
         int bad = 0;
@@ -138,7 +150,7 @@ API long fl_layout(const char *name) {
     FIELD(fmi_version); FIELD(n_out); FIELD(n_scale); FIELD(has_in_scale); FIELD(ctl);
     FIELD(ctl_step); FIELD(f_m); FIELD(t0); FIELD(h); FIELD(max_f); FIELD(max_tau);
     FIELD(max_pos); FIELD(n); FIELD(N); FIELD(ix_e); FIELD(ik_e); FIELD(rows); FIELD(filled);
-    FIELD(capacity); FIELD(stop); FIELD(fmi_status); FIELD(fmi_function); FIELD(pad0_);
+    FIELD(capacity); FIELD(max_wall_s); FIELD(stop); FIELD(fmi_status); FIELD(fmi_function); FIELD(pad0_);
     FIELD(fail_t); FIELD(fail_h); FIELD(event); FIELD(term); FIELD(early); FIELD(pad1_);
     FIELD(last_time);
     return -1;

@@ -20,7 +20,7 @@
 
 /* Why fl_run returned (FatLoop.stop). */
 enum {
-    FL_RUNNING = 0,          /* the buffer is full; the run goes on */
+    FL_RUNNING = 0,          /* the buffer is full or the wall-time budget is spent; the run goes on */
     FL_END = 1,              /* sample N was recorded: the run reached its end */
     FL_OUTPUT_NONFINITE = 2, /* a plant output is NaN or inf (recorded, no controller sample) */
     FL_FORCE = 3,            /* |f_e| > max_f (recorded, no controller sample) */
@@ -64,6 +64,7 @@ typedef struct {
     /* the recording: rows of FL_WIDTH doubles, engine/derived.py MEASURED order */
     double *rows;
     int64_t filled, capacity;
+    double max_wall_s;                     /* return after this much wall time (0: only when full) */
 
     /* why the last call returned */
     int32_t stop, fmi_status, fmi_function, pad0_;
