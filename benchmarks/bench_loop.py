@@ -20,7 +20,9 @@ In-process, scenario paper/4.1_ke40k at h = 1 ms, N steps:
 
 Whole process: `fatcosim run` processes (no plots) of two lengths against a bare fmpy
 process of the same two lengths, median of R each, differenced (start-up cancels, writing
-result.csv counts).
+result.csv counts), on both clocks from the same runs: the CPU time of the process and its
+children (`fatcosim run` is two processes: the plant's child runs the loop, the parent
+records, derives and writes result.csv at the same time) and the wall time.
 
 Paper gains (h = 1 us): the cost of a contact step (0.10 -> 0.15 s, differenced), and the
 seconds of one whole case (600,000 steps) against fmpy's bare loop over the same steps.
@@ -224,20 +226,24 @@ def whole_process(fmu_path: Path, T1: float, T2: float, R: int) -> dict[str, tup
     res = {}
     with tempfile.TemporaryDirectory(prefix="bench-loop-proc-") as tmp:
         t = {(kind, T): [] for kind in ("reference", "fast", "fmpy") for T in (T1, T2)}
+        w = {key: [] for key in t}
         for i in range(R):
             for (kind, T), times in t.items():  # interleaved, so that a busy spell hits all alike
                 c = cmd(kind, T, Path(tmp) / f"{kind}{i}{T}")
-                t0 = child_clock()
+                t0, w0 = child_clock(), time.perf_counter()
                 p = subprocess.run(c, env=env, capture_output=True, text=True)
                 times.append(child_clock() - t0)
+                w[kind, T].append(time.perf_counter() - w0)
                 if p.returncode not in (0, 1):
                     raise RuntimeError(f"{' '.join(c)} failed:\n{p.stderr}")
         n = round((T2 - T1) / H)
         for kind in ("reference", "fast", "fmpy"):
-            long_, short = t[kind, T2], t[kind, T1]
-            res[kind] = ((statistics.median(long_) - statistics.median(short)) / n,
-                         (max(long_) - min(long_) + max(short) - min(short)) / n)
-            res[f"{kind}, whole {T1:g} s process"] = (statistics.median(short), max(short) - min(short))
+            for clock, data in (("", t), (", wall", w)):
+                long_, short = data[kind, T2], data[kind, T1]
+                res[kind + clock] = ((statistics.median(long_) - statistics.median(short)) / n,
+                                     (max(long_) - min(long_) + max(short) - min(short)) / n)
+                res[f"{kind}, whole {T1:g} s process{clock}"] = (statistics.median(short),
+                                                               max(short) - min(short))
     return res
 
 
@@ -306,16 +312,21 @@ def main(argv=None) -> int:
     if not args.quick:
         T1, T2 = args.process_lengths
         wp = whole_process(fmu_path, T1, T2, R)
-        print(f"\nWhole process, `fatcosim run --no-plots` of {T2:g} s minus {T1:g} s (result.csv "
-              f"counts), median of {R} (spread)")
-        for name in ("reference", "fast", "fmpy"):
-            med, spread = wp[name]
-            print(f"  {name:34s} {us(med):7.2f} us  (spread {us(spread):.2f})  = {med / wp['fmpy'][0]:5.2f} x fmpy")
-        for name in ("reference", "fast", "fmpy"):
-            med, spread = wp[f"{name}, whole {T1:g} s process"]
-            print(f"  {name + f', a whole {T1:g} s run':34s} {med:7.3f} s   (spread {spread:.3f} s): start-up included")
-        print(f"  ratio fatcosim run / bare fmpy process: fast {wp['fast'][0] / wp['fmpy'][0]:.3f}, "
-              f"reference {wp['reference'][0] / wp['fmpy'][0]:.3f}")
+        for clock, label in (("", f"{args.clock} time of the process and its children"),
+                             (", wall", "wall time")):
+            print(f"\nWhole process, `fatcosim run --no-plots` of {T2:g} s minus {T1:g} s (result.csv "
+                  f"counts), {label}, median of {R} (spread)")
+            for name in ("reference", "fast", "fmpy"):
+                med, spread = wp[name + clock]
+                print(f"  {name:34s} {us(med):7.2f} us  (spread {us(spread):.2f})  = "
+                      f"{med / wp['fmpy' + clock][0]:5.2f} x fmpy")
+            for name in ("reference", "fast", "fmpy"):
+                med, spread = wp[f"{name}, whole {T1:g} s process{clock}"]
+                print(f"  {name + f', a whole {T1:g} s run':34s} {med:7.3f} s   (spread {spread:.3f} s): "
+                      "start-up included")
+            print(f"  ratio fatcosim run / bare fmpy process ({label}): fast "
+                  f"{wp['fast' + clock][0] / wp['fmpy' + clock][0]:.3f}, reference "
+                  f"{wp['reference' + clock][0] / wp['fmpy' + clock][0]:.3f}")
 
     pg = paper_gains(fmu_path, R, full=not args.quick)
     pbare = pg["step, fmpy bare loop"][0]
