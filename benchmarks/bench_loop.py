@@ -247,6 +247,9 @@ def whole_process(fmu_path: Path, T1: float, T2: float, R: int) -> dict[str, tup
     return res
 
 
+_LABEL = {"reference": "reference, Python loop", "fast": "fast, C loop"}
+
+
 def paper_gains(fmu_path: Path, R: int, full: bool) -> dict[str, tuple[float, float]]:
     """Paper gains at h = 1 us: seconds per contact step; seconds per whole case."""
     h = 1e-6
@@ -261,7 +264,7 @@ def paper_gains(fmu_path: Path, R: int, full: bool) -> dict[str, tuple[float, fl
 
     for impl in ("reference", "fast"):
         a, b = scenario(PAPER_GAINS, 0.10, impl), scenario(PAPER_GAINS, 0.15, impl)
-        res[f"contact step, {impl}"] = differenced(lambda: run_scenario(a, fmu=fmu_path),
+        res[f"contact step, {_LABEL[impl]}"] = differenced(lambda: run_scenario(a, fmu=fmu_path),
                                                    lambda: run_scenario(b, fmu=fmu_path))
     s = scenario(PAPER_GAINS, 0.10)
     res["step, fmpy bare loop"] = differenced(lambda: bare_fmpy(fmu_path, s, 0.10, h),
@@ -269,7 +272,7 @@ def paper_gains(fmu_path: Path, R: int, full: bool) -> dict[str, tuple[float, fl
     if full:
         for impl in ("reference", "fast"):
             s = scenario(PAPER_GAINS, 0.6, impl)
-            res[f"case, {impl}"] = timed(lambda: run_scenario(s, fmu=fmu_path), 1)
+            res[f"case, {_LABEL[impl]}"] = timed(lambda: run_scenario(s, fmu=fmu_path), 1)
         s = scenario(PAPER_GAINS, 0.6)
         res["case, fmpy bare loop"] = timed(lambda: bare_fmpy(fmu_path, s, 0.6, h), 1)
     return res
