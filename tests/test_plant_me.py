@@ -144,6 +144,27 @@ def test_me_runner_refuses_bad_steps(me_only_fmu):
             p.step(1e-3, 1e-3, float("nan"), 0.0)
 
 
+
+@pytest.mark.parametrize("interface", ["cs", "me"])
+def test_a_binary_that_does_not_load_is_a_plant_error(plant_fmu, tmp_path, interface, monkeypatch):
+    """Both runners turn fmpy's 'Failed to load shared library' into the same one-line PlantError
+    (they share FMUPlant._initialization_errors). The binary is there, so the load-time check by
+    name passes; its bytes are not a shared object, so dlopen refuses it at initialize()."""
+    import zipfile
+    monkeypatch.chdir(tmp_path)  # fmpy stays in the binary's folder when the load fails (removed by close)
+    bad = tmp_path / "FingerPlantBadSo.fmu"
+    with zipfile.ZipFile(plant_fmu) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            zout.writestr(item, b"not an ELF file" if item.filename.endswith(".so") else data)
+    with FMUPlant(bad, interface=interface) as p:
+        assert p.interface == interface
+        with pytest.raises(PlantError, match=r"no usable binary for this platform: Failed to load "
+                                             r"shared library .*FingerPlant\.so") as err:
+            p.initialize(0.0, 0.1)
+    assert "\n" not in str(err.value)
+
+
 # ---------------------------------------------------------------- the C side of ME
 
 

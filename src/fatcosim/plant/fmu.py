@@ -8,6 +8,7 @@ with ``value_contract = factor * value_fmu + offset``.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import os
@@ -599,19 +600,27 @@ class FMUPlant:
 
     def initialize(self, start_time: float, stop_time: float) -> ctypes.Array:
         """Instantiate, set the parameters, initialise at ``start_time``; return the first outputs."""
-        md = self.model_description
-        try:
+        with self._initialization_errors():
             if self._instantiated and self._fmu is not None:
-                self._reinit(start_time, stop_time)
+                self._enter_initialization(start_time, stop_time)  # again, after reset(): no new instance
             else:
                 self._unzip = extract(str(self.path))
                 if self.fmi_version == 2:
-                    self._init2(md, start_time, stop_time)
+                    self._init2(start_time, stop_time)
                 else:
-                    self._init3(md, start_time, stop_time)
+                    self._init3(start_time, stop_time)
             self._initialized = True
             self._c = self._fmu.component
             self._get_outputs()
+        return self.y
+
+    @contextlib.contextmanager
+    def _initialization_errors(self):
+        """What goes wrong while instantiating and initialising, as a :class:`PlantError`: a failed
+        FMI call (with the last logged messages), a binary that does not load, a refused
+        instantiation; anything else passes unchanged. Shared by the Model Exchange plant."""
+        try:
+            yield
         except FMICallException as exc:
             raise self._fail(exc) from None
         except OSError as exc:
@@ -625,16 +634,28 @@ class FMUPlant:
                 raise PlantError(self.path, "no usable binary for this platform: "
                                  + " ".join(str(exc).split())) from None
             raise
-        return self.y
 
-    def _reinit(self, start_time: float, stop_time: float) -> None:
-        """Initialise the existing instance again after :meth:`reset` (no new instance)."""
+    def _instantiate2(self, fmu_class) -> None:
+        """A new FMI 2.0 instance: ``fmu_class`` is fmpy's FMU2Slave (co-simulation) or FMU2Model
+        (Model Exchange), for the interface named by ``_interface_attr``."""
+        md = self.model_description
+        self._fmu = fmu_class(guid=md.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=getattr(md, self._interface_attr).modelIdentifier,
+                              instanceName=self.instance_name)
+        self._cb = self._callbacks()  # keep a reference: the FMU calls back into it
+        self._fmu.instantiate(callbacks=self._cb, loggingOn=False)
+        self._instantiated = True
+
+    def _enter_initialization(self, start_time: float, stop_time: float,
+                              tolerance: float | None = None) -> None:
+        """Set the parameters, then through initialisation mode (FMI 2.0: after setupExperiment);
+        ``tolerance`` None leaves the FMU's own (toleranceDefined false)."""
         self._set_parameters()
         if self.fmi_version == 2:
-            self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+            self._fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
             self._fmu.enterInitializationMode()
         else:
-            self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
+            self._fmu.enterInitializationMode(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
         self._fmu.exitInitializationMode()
 
     def finish(self) -> None:
@@ -672,17 +693,9 @@ class FMUPlant:
         self.parameters = params
         self._initialized = False
 
-    def _init2(self, md, start_time: float, stop_time: float) -> None:
-        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
-                              modelIdentifier=md.coSimulation.modelIdentifier,
-                              instanceName=self.instance_name)
-        self._cb = self._callbacks()  # keep a reference: the FMU calls back into it
-        self._fmu.instantiate(callbacks=self._cb, loggingOn=False)
-        self._instantiated = True
-        self._set_parameters()
-        self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
-        self._fmu.enterInitializationMode()
-        self._fmu.exitInitializationMode()
+    def _init2(self, start_time: float, stop_time: float) -> None:
+        self._instantiate2(FMU2Slave)
+        self._enter_initialization(start_time, stop_time)
         # the per-step calls go straight to the C functions fmpy loaded and typed
         # (argtypes set by fmpy), skipping its per-call logging wrapper; the
         # status is checked here instead
@@ -691,16 +704,15 @@ class FMUPlant:
         self._names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
         self.step = self._step2
 
-    def _init3(self, md, start_time: float, stop_time: float) -> None:
+    def _init3(self, start_time: float, stop_time: float) -> None:
         from fmpy.fmi3 import FMU3Slave
+        md = self.model_description
         self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=self._unzip,
                               modelIdentifier=md.coSimulation.modelIdentifier,
                               instanceName=self.instance_name)
         self._fmu.instantiate(loggingOn=False, logMessage=self._logger3)  # fmpy keeps the callback
         self._instantiated = True
-        self._set_parameters()
-        self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
-        self._fmu.exitInitializationMode()
+        self._enter_initialization(start_time, stop_time)
         dll = self._fmu.dll  # the C functions fmpy loaded and typed, without its per-call wrapper
         self._set_real, self._do_step, self._get_real = (dll.fmi3SetFloat64, dll.fmi3DoStep,
                                                          dll.fmi3GetFloat64)

@@ -109,19 +109,11 @@ class MEPlant(FMUPlant):
         self._nx = md.numberOfContinuousStates
         self._nz = md.numberOfEventIndicators
         self._needs_step_call = md.modelExchange.needsCompletedIntegratorStep
-        try:
+        with self._initialization_errors():
             if not (self._instantiated and self._fmu is not None):  # else: again, after a reset
                 self._unzip = extract(str(self.path))
-                self._fmu = FMU2Model(guid=md.guid, unzipDirectory=self._unzip,
-                                      modelIdentifier=md.modelExchange.modelIdentifier,
-                                      instanceName=self.instance_name)
-                self._cb = self._callbacks()
-                self._fmu.instantiate(callbacks=self._cb, loggingOn=False)
-                self._instantiated = True
-            self._set_parameters()
-            self._fmu.setupExperiment(tolerance=self.rtol, startTime=start_time, stopTime=stop_time)
-            self._fmu.enterInitializationMode()
-            self._fmu.exitInitializationMode()
+                self._instantiate2(FMU2Model)
+            self._enter_initialization(start_time, stop_time, tolerance=self.rtol)
             self._initialized = True
             self.events = {"time": 0, "state": 0, "step": 0}
             self._time = start_time
@@ -134,16 +126,6 @@ class MEPlant(FMUPlant):
             self._set_real, self._get_real = dll.fmi2SetReal, dll.fmi2GetReal
             self._names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
             self._get_outputs()
-        except FMICallException as exc:
-            raise self._fail(exc) from None
-        except OSError as exc:
-            raise PlantError(self.path, f"cannot load the FMU's binary for this platform: {exc}") from exc
-        except Exception as exc:
-            if not self._instantiated and "instantiate" in str(exc).lower():
-                last = "; ".join(m for _, _, m in self.log[-3:])
-                raise PlantError(self.path, f"instantiation failed{f' ({last})' if last else ''}",
-                                 function="Instantiate") from exc
-            raise
         self.step = self._step_me
         return self.y
 
