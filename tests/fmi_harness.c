@@ -37,32 +37,7 @@
     X(SetTime) X(SetContinuousStates) X(GetDerivatives) X(GetEventIndicators)                      \
     X(GetContinuousStates) X(GetNominalsOfContinuousStates)
 
-#define DECLARE(name) fmi2##name##TYPE *name;
-static struct { FUNCS(DECLARE) } F;
-
-static int checks, failures, n_messages;
-static char last_msg[1024];
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    va_list args;
-    (void)env, (void)name, (void)status, (void)category;
-    va_start(args, message);
-    vsnprintf(last_msg, sizeof(last_msg), message, args);
-    va_end(args);
-    n_messages++;
-}
-
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-
-#define CHECK(cond, what)                                                                          \
-    do {                                                                                           \
-        checks++;                                                                                  \
-        if (!(cond)) {                                                                             \
-            failures++;                                                                            \
-            fprintf(stderr, "FAIL line %d: %s (last message: %s)\n", __LINE__, what, last_msg);    \
-        }                                                                                          \
-    } while (0)
+#include "harness_common.h"
 
 static void check_message(int line, const char *call, const char *substr) {
     checks++;
@@ -697,18 +672,8 @@ int main(int argc, char **argv) {
                 " | statuses FILE\n", argv[0]);
         return 2;
     }
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 2;
-    }
-#define LOAD(name)                                                                                 \
-    *(void **)(&F.name) = dlsym(lib, "fmi2" #name);                                                \
-    if (!F.name) {                                                                                 \
-        fprintf(stderr, "missing symbol fmi2" #name "\n");                                         \
-        return 2;                                                                                  \
-    }
-    FUNCS(LOAD)
+    lib = load_plant(argv[1]);
+    if (!lib) return 2;
     if ((strcmp(argv[2], "replay") == 0 || strcmp(argv[2], "statuses") == 0) && argc > 3) {
         rc = replay(argv[3], argv[2][0] == 's');
     } else if (strcmp(argv[2], "bench") == 0) {

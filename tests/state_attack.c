@@ -26,8 +26,7 @@
     X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize) X(SerializeFMUstate)   \
     X(DeSerializeFMUstate)
 
-#define DECLARE(name) fmi2##name##TYPE *name;
-static struct { FUNCS(DECLARE) } F;
+#include "harness_common.h"
 
 /* The layout of fmu_common.c's SavedState; main() checks it against the serialized size. */
 typedef struct {
@@ -36,29 +35,6 @@ typedef struct {
     int state;
     ModelData m;
 } SavedView;
-
-static int checks, failures;
-static char last_msg[1024];
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    va_list args;
-    (void)env, (void)name, (void)status, (void)category;
-    va_start(args, message);
-    vsnprintf(last_msg, sizeof(last_msg), message, args);
-    va_end(args);
-}
-
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-
-#define CHECK(cond, what)                                                                          \
-    do {                                                                                           \
-        checks++;                                                                                  \
-        if (!(cond)) {                                                                             \
-            failures++;                                                                            \
-            fprintf(stderr, "FAIL line %d: %s (last message: %s)\n", __LINE__, what, last_msg);    \
-        }                                                                                          \
-    } while (0)
 
 static const fmi2ValueReference out_vr[4] = {vr_x, vr_f_e, vr_x_e, vr_k_e};
 
@@ -240,18 +216,8 @@ int main(int argc, char **argv) {
         fprintf(stderr, "usage: %s FingerPlant.so TABLE_FILE\n", argv[0]);
         return 2;
     }
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 2;
-    }
-#define LOAD(name)                                                                                 \
-    *(void **)(&F.name) = dlsym(lib, "fmi2" #name);                                                \
-    if (!F.name) {                                                                                 \
-        fprintf(stderr, "missing symbol fmi2" #name "\n");                                         \
-        return 2;                                                                                  \
-    }
-    FUNCS(LOAD)
+    lib = load_plant(argv[1]);
+    if (!lib) return 2;
 
     check_bad_files(argv[2]);
     a = ready("a", argv[2]);
