@@ -103,9 +103,17 @@ def test_run_params_equals_the_same_sets(tmp_path, plant_fmu):
     assert json.loads((c / "4.1_ke10k" / "metrics.json").read_text())["max_abs_ef"] != ma["max_abs_ef"]
 
 
-def test_run_params_bad_file_is_exit_2(tmp_path, capsys):
-    assert main(["run", str(KE10), "--params", str(tmp_path / "nope.toml")]) == 2
-    assert "no such parameter file" in capsys.readouterr().err
+@pytest.mark.parametrize("command", [["run"], ["report"], ["sweep", "--grid", "controller.k_f=10,30"],
+                                     ["tune", "--param", "controller.k_f=5:300"]])
+def test_params_bad_file_is_exit_2(tmp_path, capsys, command):
+    """Every command that takes --params reads the overlays first and refuses a missing one
+    with exit status 2 and one error line, before any output folder is made."""
+    out = tmp_path / "out"
+    assert main([command[0], str(KE10), *command[1:], "--params", str(tmp_path / "nope.toml"),
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "no such parameter file" in err and err.count("\n") == 1, err
+    assert not out.exists()
 
 
 # --------------------------------------------------------------------------- spaces

@@ -141,11 +141,7 @@ def _cmd_run(args) -> int:
 
     # every file, name, plant and the output location are checked before anything runs
     scenarios = []
-    try:
-        sets = _param_sets(args)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+    sets = _param_sets(args)
     for file in args.scenario:
         try:
             scenarios.append(load_scenario(resolve_scenario_path(file), sets, force=args.force))
@@ -217,23 +213,28 @@ def _cmd_inspect(args) -> int:
     return EXIT_FAILED if ins.check else EXIT_OK
 
 
+class _BadInput(Exception):
+    """A command's input refused before anything runs: ``main`` prints ``error: <message>`` and
+    returns EXIT_INPUT."""
+
+
 def _param_sets(args) -> list[str]:
-    """The overrides of ``--params FILE.toml`` (first) and ``--set`` (after, so they win)."""
+    """The overrides of ``--params FILE.toml`` (first) and ``--set`` (after, so they win);
+    :class:`_BadInput` for an overlay file that cannot be read."""
     from .scenario.overlay import overlay_sets
+    from .scenario.schema import ScenarioError
     sets: list[str] = []
-    for f in getattr(args, "params", None) or ():
-        sets += overlay_sets(f)
+    try:
+        for f in getattr(args, "params", None) or ():
+            sets += overlay_sets(f)
+    except ScenarioError as exc:
+        raise _BadInput(exc) from None
     return sets + list(getattr(args, "set", None) or ())
 
 
 def _cmd_report(args) -> int:
-    from .scenario.schema import ScenarioError
     from .studies.report import generate_report
-    try:
-        sets = _param_sets(args)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+    sets = _param_sets(args)
     return generate_report(args.scenario, args.out, args.jobs, sets=sets, scheduler=args.scheduler,
                            force=args.force)
 
@@ -247,21 +248,37 @@ class _AxisAction(argparse.Action):
         namespace.axis_items = items
 
 
-def _engine_options(p) -> None:
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="runs at once on the local engine (default: the number of cores)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="address of an existing Dask scheduler to run on (see docs/tuning.md)")
+def _engine_options(p, jobs_help: str = "runs at once on the local engine (default: the number of cores)",
+                    scheduler_help: str = "address of an existing Dask scheduler to run on "
+                                          "(see docs/tuning.md)") -> None:
+    """--jobs N and --scheduler ADDRESS: where the runs go (the engine's local workers or Dask)."""
+    p.add_argument("--jobs", type=int, default=None, metavar="N", help=jobs_help)
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help=scheduler_help)
+
+
+def _out_option(p, default: str, what: str) -> None:
+    """--out DIR, by default ``default/`` below the current directory."""
+    p.add_argument("--out", type=Path, default=Path(default), metavar="DIR",
+                   help=f"output {what} (default: {default}/)")
+
+
+def _override_options(p, set_help: str | None = "override for every run (as in `run`)",
+                      params_help: str | None = "parameter overlay for every run") -> None:
+    """--set KEY=VALUE and --params FILE.toml (read by :func:`_param_sets`); None leaves one out."""
+    if set_help is not None:
+        p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    if params_help is not None:
+        p.add_argument("--params", action="append", metavar="FILE.toml", help=params_help)
+
+
+def _force_option(p) -> None:
+    p.add_argument("--force", action="store_true",
+                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall time)")
 
 
 def _cmd_sweep(args) -> int:
-    from .scenario.schema import ScenarioError
     from .studies.sweep import run_sweep
-    try:
-        sets = _param_sets(args)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+    sets = _param_sets(args)
     grids, withs = [], []
     for kind, text in getattr(args, "axis_items", None) or ():
         if kind == "grid":
@@ -278,13 +295,8 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_tune(args) -> int:
-    from .scenario.schema import ScenarioError
     from .studies.tune import run_tune
-    try:
-        sets = _param_sets(args)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+    sets = _param_sets(args)
     return run_tune(args.scenario, args.out, params=args.param or (), objective=args.objective,
                     ey_weight=args.ey_weight, budget=args.budget, seed=args.seed, popsize=args.popsize,
                     sigma0=args.sigma0, sets=sets, jobs=args.jobs, scheduler=args.scheduler,
@@ -369,20 +381,16 @@ def build_parser() -> argparse.ArgumentParser:
                               "--set sensor.noise=0.05 --set sensor.seed=3\n\n" + _EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
-    r.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
-                   help="output root (default: results/)")
-    r.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override a scenario key by its dotted name, e.g. controller.k_f=20 "
-                        "(value read as TOML; repeatable; applies to every scenario given)")
-    r.add_argument("--params", action="append", metavar="FILE.toml",
-                   help="apply a parameter overlay of dotted keys (as `fatcosim tune` writes in best.toml): "
-                        "the same as the --set's it holds; --set given as well wins")
+    _out_option(r, "results", "root")
+    _override_options(r, set_help="override a scenario key by its dotted name, e.g. controller.k_f=20 "
+                                  "(value read as TOML; repeatable; applies to every scenario given)",
+                      params_help="apply a parameter overlay of dotted keys (as `fatcosim tune` writes in "
+                                  "best.toml): the same as the --set's it holds; --set given as well wins")
     r.add_argument("--quiet", action="store_true",
                    help="no progress and no summary table: one line per scenario on stdout (name, max |e_f| "
                         "and RMS e_f, or where it stopped; the results folder); errors still go to stderr")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    r.add_argument("--force", action="store_true",
-                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall time)")
+    _force_option(r)
     r.set_defaults(func=_cmd_run)
 
     i = sub.add_parser("inspect", help="list a plant FMU's variables and draft its [plant.variables] mapping",
@@ -407,8 +415,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the plant FMU (default with --scenario: the scenario's plant.fmu)")
     i.add_argument("--scenario", type=Path, default=None, metavar="FILE",
                    help="check this scenario's [plant] mapping against the FMU (nothing is run)")
-    i.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override a key of the --scenario file, as for `fatcosim run`")
+    _override_options(i, set_help="override a key of the --scenario file, as for `fatcosim run`",
+                      params_help=None)
     i.add_argument("--probe", action="store_true",
                    help="also initialise the FMU (in a child process) and read its outputs at the start "
                         "time: the forward kinematics of that posture tell radians from degrees")
@@ -463,18 +471,15 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("scenario", nargs="*", metavar="SCENARIO_OR_DIR",
                    help="scenario file(s) or directories of them (default: scenarios/paper/)")
-    p.add_argument("--out", type=Path, default=Path("report"), metavar="DIR",
-                   help="output directory (default: report/)")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="worker processes of the local Dask cluster (default: the number of cores)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on an existing Dask cluster: the address `dask scheduler` prints, e.g. "
-                        "tcp://10.0.0.5:8786 (default: $FATCOSIM_SCHEDULER, else a local cluster); "
-                        "the workers need fatcosim installed, not the client's files (docs/execution.md)")
-    p.add_argument("--force", action="store_true",
-                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall time)")
-    p.add_argument("--params", action="append", metavar="FILE.toml",
-                   help="apply a parameter overlay of dotted keys (best.toml of `fatcosim tune`) to every scenario")
+    _out_option(p, "report", "directory")
+    _engine_options(p, jobs_help="worker processes of the local Dask cluster (default: the number of cores)",
+                    scheduler_help="run on an existing Dask cluster: the address `dask scheduler` prints, e.g. "
+                                   "tcp://10.0.0.5:8786 (default: $FATCOSIM_SCHEDULER, else a local cluster); "
+                                   "the workers need fatcosim installed, not the client's files "
+                                   "(docs/execution.md)")
+    _force_option(p)
+    _override_options(p, set_help=None, params_help="apply a parameter overlay of dotted keys (best.toml of "
+                                                    "`fatcosim tune`) to every scenario")
     p.set_defaults(func=_cmd_report)
 
     from .control.laws import LAW_SOURCES
@@ -504,16 +509,13 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     bl.add_argument("directory", nargs="?", type=Path, default=Path("scenarios/baselines"), metavar="DIR",
                     help="the base scenarios <case>__<law>.toml (default: scenarios/baselines)")
-    bl.add_argument("--out", type=Path, default=Path("baselines"), metavar="DIR",
-                    help="output directory (default: baselines/)")
+    _out_option(bl, "baselines", "directory")
     bl.add_argument("--only", nargs="+", metavar="BLOCK", default=None,
                     help="run only these blocks: " + ", ".join(b.name for b in STUDY))
     bl.add_argument("--seeds", type=int, default=None, metavar="N",
                     help="replicates per noise level (default: each block's, 10)")
-    bl.add_argument("--jobs", type=int, default=None, metavar="N",
-                    help="runs at once (default: the number of cores)")
-    bl.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="an existing Dask scheduler to run on (default: the engine's local workers)")
+    _engine_options(bl, jobs_help="runs at once (default: the number of cores)",
+                    scheduler_help="an existing Dask scheduler to run on (default: the engine's local workers)")
     bl.set_defaults(func=_cmd_baselines)
 
     sw = sub.add_parser("sweep", help="run scenarios over a grid or a sample of parameter values",
@@ -548,9 +550,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--method", choices=("lhs", "random"), default="lhs",
                     help="sampling: Latin hypercube (default) or independent uniform draws")
     sw.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sampling (default 0)")
-    sw.add_argument("--out", type=Path, default=Path("sweep"), metavar="DIR", help="output folder (default: sweep/)")
-    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every run (as in `run`)")
-    sw.add_argument("--params", action="append", metavar="FILE.toml", help="parameter overlay for every run")
+    _out_option(sw, "sweep", "folder")
+    _override_options(sw)
     sw.add_argument("--keep-traces", action="store_true",
                     help="keep every member's samples in DIR/runs/<point>/<name>/ (and, for one axis, draw "
                          "e_f of all points per scenario, like the paper's Fig. 4)")
@@ -595,12 +596,11 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--sigma0", type=float, default=0.25, metavar="S",
                     help="initial step size in the unit cube of the ranges, at most 0.5 (default 0.25)")
     tu.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
-    tu.add_argument("--out", type=Path, default=Path("tune"), metavar="DIR", help="output folder (default: tune/)")
+    _out_option(tu, "tune", "folder")
     tu.add_argument("--resume", type=Path, default=None, metavar="DIR",
                     help="carry on an interrupted tune from DIR/checkpoint.pkl (its scenarios, ranges and "
                          "settings; only --jobs/--scheduler may change)")
-    tu.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for every run (as in `run`)")
-    tu.add_argument("--params", action="append", metavar="FILE.toml", help="parameter overlay for every run")
+    _override_options(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
     return parser
@@ -615,6 +615,9 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INPUT
     try:
         return args.func(args)
+    except _BadInput as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
     except KeyboardInterrupt:  # a Ctrl-C before the runs' own handling is in place
         print("interrupted", file=sys.stderr)
         return 130
