@@ -104,7 +104,8 @@ def test_run_params_equals_the_same_sets(tmp_path, plant_fmu):
 
 
 @pytest.mark.parametrize("command", [["run"], ["report"], ["sweep", "--grid", "controller.k_f=10,30"],
-                                     ["tune", "--param", "controller.k_f=5:300"]])
+                                     ["tune", "--param", "controller.k_f=5:300",
+                                      "--param", "controller.adaptation.Q1=0.5:500"]])
 def test_params_bad_file_is_exit_2(tmp_path, capsys, command):
     """Every command that takes --params reads the overlays first and refuses a missing one
     with exit status 2 and one error line, before any output folder is made."""
@@ -114,6 +115,26 @@ def test_params_bad_file_is_exit_2(tmp_path, capsys, command):
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "no such parameter file" in err and err.count("\n") == 1, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [["run"], ["report"], ["sweep", "--grid", "controller.k_f=10,30"],
+                                     ["tune", "--param", "controller.k_f=5:300",
+                                      "--param", "controller.adaptation.Q1=0.5:500"]])
+def test_a_failed_build_of_the_default_fmu_is_exit_3(tmp_path, capsys, monkeypatch, command):
+    """The commands build the default FMU through one helper (plant.build.ensure_fmu_or_report):
+    a compiler failure is one error line and exit status 3, nothing run."""
+    from fatcosim.plant import build
+
+    def fail(*args, **kwargs):
+        raise build.BuildError("the compiler is on strike")
+    monkeypatch.setattr(build, "build_fmu", fail)
+    monkeypatch.setattr(build, "fmu_is_stale", lambda *a, **k: True)
+    out = tmp_path / "out"
+    assert main([command[0], str(KE10), *command[1:], "--out", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "error: building the plant FMU failed: the compiler is on strike\n" in err, err
+    assert err.count("error: ") == 1, err
+    assert not (out / "sweep.csv").exists() and not (out / "history.csv").exists()
 
 
 # --------------------------------------------------------------------------- spaces

@@ -134,7 +134,7 @@ def _cmd_build(args) -> int:
 def _cmd_run(args) -> int:
     from .engine.batch import check_plants, duplicate_names, run_batch
     from .engine.master import resolve_fmu
-    from .plant.build import BuildError, ensure_fmu, fmu_is_stale
+    from .plant.build import ensure_fmu_or_report, fmu_is_stale
     from .scenario.schema import ScenarioError, load_scenario
 
     from .data import resolve_scenario_path
@@ -160,11 +160,10 @@ def _cmd_run(args) -> int:
             return EXIT_INPUT
     if any(s.plant.fmu is None for s in scenarios) and fmu_is_stale():
         print("building the plant FMU from plant_src/ ...", file=sys.stderr)
-        try:
-            print(f"built {ensure_fmu()}", file=sys.stderr)
-        except BuildError as exc:
-            print(f"error: building the plant FMU failed: {exc}", file=sys.stderr)
+        built = ensure_fmu_or_report(sys.stderr)
+        if built is None:
             return EXIT_BUILD
+        print(f"built {built}", file=sys.stderr)
     fmus = [resolve_fmu(s) for s in scenarios]
     problem = check_plants(scenarios, fmus)
     if problem:

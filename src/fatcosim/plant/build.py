@@ -29,6 +29,7 @@ __all__ = [
     "build_fmu3",
     "ensure_fmu",
     "ensure_fmu3",
+    "ensure_fmu_or_report",
     "fmu_is_stale",
     "regenerate_reference",
     "fmi_headers_dir",
@@ -388,6 +389,17 @@ def ensure_fmu(path: str | os.PathLike | None = None) -> Path:
     """Return the FMU at ``path`` (default ``fmus/FingerPlant.fmu``), building it first if
     it is missing or stale."""
     return build_fmu(path, force=False)
+
+
+def ensure_fmu_or_report(stream) -> Path | None:
+    """:func:`ensure_fmu` for the commands (run, report, sweep, tune): the default FMU, or None
+    after printing ``error: building the plant FMU failed: ...`` on ``stream`` (the caller then
+    exits with status 3)."""
+    try:
+        return ensure_fmu()
+    except BuildError as exc:
+        print(f"error: building the plant FMU failed: {exc}", file=stream)
+        return None
 
 
 def _platform3() -> tuple[str, str]:

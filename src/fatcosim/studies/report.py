@@ -807,12 +807,11 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
             print(f"error: {fmu}: no such plant FMU", file=stream)
             return EXIT_INPUT
     elif any(s.plant.fmu is None for s in scenarios):
-        from ..plant.build import BuildError, ensure_fmu
-        try:
-            default_fmu = Path(ensure_fmu())
-        except BuildError as exc:
-            print(f"error: building the plant FMU failed: {exc}", file=stream)
+        from ..plant.build import ensure_fmu_or_report
+        default_fmu = ensure_fmu_or_report(stream)
+        if default_fmu is None:
             return EXIT_BUILD
+        default_fmu = Path(default_fmu)
     # an explicit fmu replaces the default one only (a scenario's own plant.fmu is kept)
     run_scenarios = [dataclasses.replace(s, plant=dataclasses.replace(s.plant, fmu=default_fmu))
                      if s.plant.fmu is None else s for s in scenarios]

@@ -331,11 +331,8 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
     if any(s.plant.fmu is None for s in scen):
-        from ..plant.build import BuildError, ensure_fmu
-        try:
-            ensure_fmu()
-        except BuildError as exc:
-            print(f"error: building the plant FMU failed: {exc}", file=stream)
+        from ..plant.build import ensure_fmu_or_report
+        if ensure_fmu_or_report(stream) is None:
             return EXIT_BUILD
     out = Path(out)
     obj, w = cfg["objective"], cfg["ey_weight"]
