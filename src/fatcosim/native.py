@@ -33,7 +33,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -89,6 +89,11 @@ def _fmi_headers() -> list[Path]:
     return [fmi_headers_dir()]
 
 
+def _no_includes() -> list[Path]:
+    """No include folders beyond the library's own (the default of ``CLibrary.includes``)."""
+    return []
+
+
 @dataclass
 class CLibrary:
     """One shared library: its sources and headers (in or relative to ``folder``, all hashed), include folders and purpose.
@@ -102,7 +107,7 @@ class CLibrary:
     sources: tuple[str, ...]
     headers: tuple[str, ...]
     what: str
-    includes: Callable[[], list[Path]] = field(default=lambda: [])
+    includes: Callable[[], list[Path]] = _no_includes
     cflags: tuple[str, ...] = CFLAGS
 
     def path(self, folder: str | os.PathLike | None = None, cc: str | None = None) -> Path:
