@@ -1,13 +1,15 @@
 """Compile the package's C helpers into cached shared libraries, on first use.
 
-Two libraries are built from C sources inside the package (package data, never a build
+Three libraries are built from C sources inside the package (package data, never a build
 output in the repository):
 
 - ``fat_kernel``: the fast FAT controller's sample (``control/fast_kernel/``, see
   `fatcosim.control.fast`), pure C with libm;
-- ``fat_engine``: the master's chunked closed loop and the result.csv formatter
-  (``engine/native/``, see `fatcosim.engine.cloop`), built against the FMI headers that
-  ship with fmpy (``fmpy/c-code``), as the plant is.
+- ``fat_engine``: the master's chunked closed loop (``engine/native/fat_loop.c``, see
+  `fatcosim.engine.cloop`), built against the FMI headers that ship with fmpy
+  (``fmpy/c-code``), as the plant is;
+- ``fat_csv``: the result.csv formatter (``engine/native/csv_format.c``, see
+  `fatcosim.engine.csvout`), pure C, for the recorder whatever the loop.
 
 Each is compiled with the plant's compiler rule (``$CC``, else ``cc`` or ``gcc``) and strict
 flags (``-Wall -Wextra -Wpedantic -Werror``, hidden symbols) plus ``-ffp-contract=off`` (no
@@ -38,7 +40,7 @@ from pathlib import Path
 from typing import Callable
 
 __all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler",
-           "library"]
+           "fmi_headers_dir", "library"]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -84,8 +86,14 @@ def _suffix() -> str:
     return ".dylib" if sys.platform == "darwin" else ".so"
 
 
+def fmi_headers_dir() -> Path:
+    """The FMI headers shipped with fmpy (``fmpy/c-code``; never copied into the repository)."""
+    import fmpy
+
+    return Path(fmpy.__file__).resolve().parent / "c-code"
+
+
 def _fmi_headers() -> list[Path]:
-    from .plant.build import fmi_headers_dir
     return [fmi_headers_dir()]
 
 
@@ -169,6 +177,8 @@ LIBRARIES = {
                            ("fat_loop.h", "../../control/fast_kernel/fat_kernel.h"),
                            "engine's C loop", includes=lambda: [
                                _HERE / "control" / "fast_kernel", *_fmi_headers()]),
+    "fat_csv": CLibrary("fat_csv", _HERE / "engine" / "native", ("csv_format.c",),
+                        ("csv_format.h",), "result.csv formatter"),
 }
 
 
