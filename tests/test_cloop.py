@@ -255,3 +255,10 @@ def test_a_slow_plant_still_hands_back_control_in_time(fault_fmus):
     assert info["run_info"]["loop"] == "c" and info["interrupted"]
     assert 305 < info["n_done"] <= 320  # 4 steps of 20 ms per call, plus the stride of progress
     assert sum(got) == info["n_done"] and got[0] == 256  # nothing lost: the partial chunk is flushed
+
+
+def test_a_library_whose_layout_differs_is_refused_naming_the_fields():
+    from fatcosim import native
+    with pytest.raises(native.NativeBuildError, match=r"struct layout differs .*sizeof \(C \d+, Python 1\), "
+                                                      r"n \(C \d+, Python -5\)"):
+        native.library("fat_engine").load("fl_layout", [("sizeof", 1), ("n", -5), ("N", cloop._FatLoop.N.offset)])

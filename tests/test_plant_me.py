@@ -150,8 +150,9 @@ def test_a_binary_that_does_not_load_is_a_plant_error(plant_fmu, tmp_path, inter
     """Both runners turn fmpy's 'Failed to load shared library' into the same one-line PlantError
     (they share FMUPlant._initialization_errors). The binary is there, so the load-time check by
     name passes; its bytes are not a shared object, so dlopen refuses it at initialize()."""
+    import os
     import zipfile
-    monkeypatch.chdir(tmp_path)  # fmpy stays in the binary's folder when the load fails (removed by close)
+    monkeypatch.chdir(tmp_path)  # the test's own folder, so that a failure here leaves the suite's alone
     bad = tmp_path / "FingerPlantBadSo.fmu"
     with zipfile.ZipFile(plant_fmu) as zin, zipfile.ZipFile(bad, "w") as zout:
         for item in zin.infolist():
@@ -162,6 +163,10 @@ def test_a_binary_that_does_not_load_is_a_plant_error(plant_fmu, tmp_path, inter
         with pytest.raises(PlantError, match=r"no usable binary for this platform: Failed to load "
                                              r"shared library .*FingerPlant\.so") as err:
             p.initialize(0.0, 0.1)
+        # fmpy changed into the binary's folder and stayed there when the load failed: the
+        # plant puts the working directory back (that folder goes with close())
+        assert os.getcwd() == str(tmp_path)
+    assert os.getcwd() == str(tmp_path)
     assert "\n" not in str(err.value)
 
 

@@ -27,6 +27,7 @@ write a temporary file and rename it into place, so none ever loads a half-writt
 from __future__ import annotations
 
 import argparse
+import ctypes
 import hashlib
 import os
 import platform
@@ -160,6 +161,28 @@ class CLibrary:
         finally:
             partial.unlink(missing_ok=True)
         return out
+
+    def load(self, layout: str, checks: list[tuple[str, int]]) -> ctypes.PyDLL:
+        """The library, built first if needed, loaded for calls that keep the GIL (``PyDLL``),
+        after comparing its struct layout with the ctypes mirror that will use it.
+
+        ``layout`` names the library's ``long f(const char *name)`` that returns the C offset
+        of a field by name (or a size), ``checks`` the ``(name, value)`` pairs the mirror
+        expects. Raises `NativeBuildError` for a failed build, a library that does not load,
+        or any field whose offset differs (all of them named).
+        """
+        path = self.ensure()
+        try:
+            lib = ctypes.PyDLL(str(path))
+        except OSError as exc:
+            raise NativeBuildError(f"cannot load {path}: {exc}") from None
+        f = getattr(lib, layout)
+        f.argtypes, f.restype = [ctypes.c_char_p], ctypes.c_long
+        bad = [f"{name} (C {f(name.encode())}, Python {value})" for name, value in checks
+               if f(name.encode()) != value]
+        if bad:
+            raise NativeBuildError(f"{path}: struct layout differs from its ctypes mirror: {', '.join(bad)}")
+        return lib
 
     def ensure(self, folder: str | os.PathLike | None = None, cc: str | None = None) -> Path:
         """The compiled library for the current sources, built first if it is not in the cache."""

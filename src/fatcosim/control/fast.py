@@ -98,22 +98,15 @@ def load_kernel():
     global _kernel
     if _kernel is None:
         from ..native import NativeBuildError, library
-        try:
-            path = library("fat_kernel").ensure()
-            # PyDLL: the call keeps the GIL (releasing and taking it back for a 0.3 us call that
-            # never calls into Python costs about 70 ns, 8 % of a sample)
-            lib = ctypes.PyDLL(str(path))
-        except (NativeBuildError, OSError) as exc:
-            raise KernelUnavailable(f"the fast controller's C kernel is unavailable: {exc}") from None
-        layout = lib.fat_layout
-        layout.argtypes, layout.restype = [ctypes.c_char_p], ctypes.c_long
         checks = [("sizeof", ctypes.sizeof(FastFATController)), ("sizeof.prof", ctypes.sizeof(_Profile))]
         checks += [(_C_NAME.get(n, n), getattr(FastFATController, n).offset) for n, _ in _STATE_FIELDS]
         checks += [("prof." + n, getattr(_Profile, n).offset) for n, _ in _Profile._fields_]
-        bad = [f"{name} (C {layout(name.encode())}, Python {off})" for name, off in checks
-               if layout(name.encode()) != off]
-        if bad:
-            raise KernelUnavailable(f"{path}: struct layout differs from fast.py: {', '.join(bad)}")
+        try:
+            # PyDLL: the call keeps the GIL (releasing and taking it back for a 0.3 us call that
+            # never calls into Python costs about 70 ns, 8 % of a sample)
+            lib = library("fat_kernel").load("fat_layout", checks)
+        except NativeBuildError as exc:
+            raise KernelUnavailable(f"the fast controller's C kernel is unavailable: {exc}") from None
         step = lib.fat_step
         step.argtypes, step.restype = [ctypes.c_void_p], ctypes.c_int
         _kernel = step

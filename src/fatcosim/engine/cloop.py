@@ -77,19 +77,12 @@ def load_loop():
     global _run
     if _run is None:
         from ..native import NativeBuildError, library
-        try:
-            path = library("fat_engine").ensure()
-            lib = ctypes.PyDLL(str(path))  # keeps the GIL: the FMU's logger calls back into Python
-        except (NativeBuildError, OSError) as exc:
-            raise LoopUnavailable(f"the engine's C loop is unavailable: {exc}") from None
-        layout = lib.fl_layout
-        layout.argtypes, layout.restype = [ctypes.c_char_p], ctypes.c_long
         checks = [("sizeof", ctypes.sizeof(_FatLoop)), ("width", len(MEASURED))]
         checks += [(n, getattr(_FatLoop, n).offset) for n, _ in _FatLoop._fields_]
-        bad = [f"{name} (C {layout(name.encode())}, Python {off})" for name, off in checks
-               if layout(name.encode()) != off]
-        if bad:
-            raise LoopUnavailable(f"{path}: struct layout differs from cloop.py: {', '.join(bad)}")
+        try:  # PyDLL keeps the GIL: the FMU's logger calls back into Python
+            lib = library("fat_engine").load("fl_layout", checks)
+        except NativeBuildError as exc:
+            raise LoopUnavailable(f"the engine's C loop is unavailable: {exc}") from None
         run = lib.fl_run
         run.argtypes, run.restype = [ctypes.c_void_p], ctypes.c_int
         _run = run

@@ -618,7 +618,11 @@ class FMUPlant:
     def _initialization_errors(self):
         """What goes wrong while instantiating and initialising, as a :class:`PlantError`: a failed
         FMI call (with the last logged messages), a binary that does not load, a refused
-        instantiation; anything else passes unchanged. Shared by the Model Exchange plant."""
+        instantiation; anything else passes unchanged. Shared by the Model Exchange plant.
+
+        The working directory is restored afterwards: fmpy changes into the binary's folder
+        to load it and stays there when the load fails, and that folder goes with close()."""
+        cwd = os.getcwd()
         try:
             yield
         except FMICallException as exc:
@@ -634,6 +638,13 @@ class FMUPlant:
                 raise PlantError(self.path, "no usable binary for this platform: "
                                  + " ".join(str(exc).split())) from None
             raise
+        finally:
+            try:
+                here = os.getcwd()
+            except OSError:  # the folder is already gone
+                here = None
+            if here != cwd:
+                os.chdir(cwd)
 
     def _instantiate2(self, fmu_class) -> None:
         """A new FMI 2.0 instance: ``fmu_class`` is fmpy's FMU2Slave (co-simulation) or FMU2Model
