@@ -195,61 +195,117 @@ static int fast12(double x, uint64_t bits, uint64_t *digits, int *exponent)
  * -4 <= E < 12, else d.ddde+XX (at least two exponent digits); trailing zeros of the
  * fraction and a bare '.' are dropped. */
 
-/* Two digits of 0..99 in a row of pairs. */
-static void put_pair(char *p, uint32_t v)
+/* The digits as bytes, without a division nor a table: the "SWAR" way (several small
+ * numbers in the lanes of one 64-bit integer, all split at once). A lane holding v < 10^4
+ * is split into v / 100 and v % 100 by (v * 10486) >> 20, exact for v < 43,699; a lane
+ * holding v < 100 into v / 10 and v % 10 by (v * 103) >> 10, exact for v < 179. No lane's
+ * product reaches the next lane (10^4 * 10486 < 2^27 in 32-bit lanes, 100 * 103 < 2^14 in
+ * 16-bit ones), and the masks drop the bits that the next lane's product shifts into a lane. The result holds one digit
+ * (0..9) per byte, the first digit in the lowest byte: in memory order on a little-endian
+ * machine (and byte-swapped on a big-endian one, below). */
+
+/* v < 10^8 as 8 digit values (0..9), one a byte, the first in the low byte. */
+static uint64_t digits8(uint32_t v)
 {
-    static const char pairs[201] = "00010203040506070809"
-                                   "10111213141516171819"
-                                   "20212223242526272829"
-                                   "30313233343536373839"
-                                   "40414243444546474849"
-                                   "50515253545556575859"
-                                   "60616263646566676869"
-                                   "70717273747576777879"
-                                   "80818283848586878889"
-                                   "90919293949596979899";
-    COPY(p, pairs + 2 * v, 2);
+    uint32_t hi = v / 10000u; /* a multiplication and a shift */
+    uint64_t x = hi | ((uint64_t)(v - hi * 10000u) << 32);      /* 4 + 4 digits */
+    uint64_t q = ((x * 10486u) >> 20) & 0x0000007F0000007FULL;  /* the first two of each */
+    x = q | ((x - q * 100u) << 16);                              /* 2 + 2 + 2 + 2 */
+    q = ((x * 103u) >> 10) & 0x000F000F000F000FULL;              /* the tens of each */
+    return q | ((x - q * 10u) << 8);                             /* 1 a byte */
 }
 
-/* Six digits of 0..999999. */
-static void put_six(char *p, uint32_t v)
+/* v < 10^4 as 4 digit values, one a byte, the first in the low byte. */
+static uint32_t digits4(uint32_t v)
 {
-    uint32_t a = v / 10000u, b = v - a * 10000u, c = b / 100u;
-    put_pair(p, a);
-    put_pair(p + 2, c);
-    put_pair(p + 4, b - c * 100u);
+    uint32_t q = (v * 10486u) >> 20;
+    uint32_t x = q | ((v - q * 100u) << 16);
+    q = ((x * 103u) >> 10) & 0x000F000Fu;
+    return q | ((x - q * 10u) << 8);
+}
+
+/* The length in bytes of w != 0: the index of its highest nonzero byte, plus one. */
+static int byte_len(uint64_t w)
+{
+#if defined(__GNUC__)
+    return 8 - __builtin_clzll(w) / 8;
+#else
+    int n = 8;
+    while (!(w >> 56)) {
+        w <<= 8;
+        n--;
+    }
+    return n;
+#endif
+}
+
+/* Stores a word's bytes low first (memory order of the digits). */
+static void store8(char *p, uint64_t w)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    COPY(p, &w, 8);
+#else
+    int i;
+    for (i = 0; i < 8; i++, w >>= 8)
+        p[i] = (char)(w & 0xff);
+#endif
+}
+
+#define ASCII0 0x3030303030303030ULL /* '0' in every byte */
+
+/* Two digits of 0..99 (the exponent). */
+static void put_pair(char *p, uint32_t v)
+{
+    uint32_t t = (v * 103u) >> 10;
+    p[0] = (char)('0' + t);
+    p[1] = (char)('0' + (v - t * 10u));
 }
 
 /* The value -1^neg * d * 10^(e - 11) at p, in %.12g's layout; returns the end. Writes up to
- * 17 bytes past what it keeps (fixed-size copies): the field's FC_FIELD_MAX bytes hold them. */
+ * 17 bytes past what it keeps (fixed-size stores): the field's FC_FIELD_MAX bytes hold them.
+ *
+ * The 12 digits stay in two registers, lo (the first 8, as text) and hi (the last 4, then
+ * '0's), and go to p by 8-byte stores only, shifted in the registers where the layout
+ * needs: a 16-byte read of digits just written by narrower stores (a buffer on the stack)
+ * cannot be forwarded from the store queue and waits for them, which cost about a third
+ * of the time per value. */
 static char *put_digits(char *p, uint64_t d, int e, int neg)
 {
-    char dig[32] = {0}; /* the 12 digits, then zeros to copy 16 bytes from anywhere */
-    uint32_t hi = (uint32_t)(d / 1000000u);
-    int nd;
-    put_six(dig, hi);
-    put_six(dig + 6, (uint32_t)(d - (uint64_t)hi * 1000000u));
-    for (nd = 12; dig[nd - 1] == '0'; nd--) /* dig[0] is not '0' */
-        ;
+    uint32_t top = (uint32_t)(d / 100000000u); /* the first 4 digits, >= 1000 */
+    uint32_t w4 = digits4(top);
+    uint64_t w8 = digits8((uint32_t)(d - (uint64_t)top * 100000000u));
+    /* the significant digits: up to the last nonzero one (the first digit is nonzero) */
+    int nd = w8 ? 4 + byte_len(w8) : byte_len(w4);
+    uint64_t lo = (uint64_t)w4 | (w8 << 32) | ASCII0;
+    uint64_t hi = (w8 >> 32) | ASCII0;
     *p = '-';
     p += neg;
     if (e >= 0 && e < 12) { /* ddd.ddd: e + 1 integer digits */
-        COPY(p, dig, 16);
-        if (nd <= e + 1)
-            return p + e + 1;
-        p[e + 1] = '.';
-        COPY(p + e + 2, dig + e + 1, 16);
+        int s = e + 1;
+        store8(p, lo);
+        store8(p + 8, hi);
+        if (nd <= s)
+            return p + s;
+        p[s] = '.';
+        if (s < 8) { /* the digits from s on: the 16 bytes shifted down by s */
+            store8(p + s + 1, (lo >> (8 * s)) | (hi << (64 - 8 * s)));
+            store8(p + s + 9, hi >> (8 * s));
+        } else {
+            store8(p + s + 1, hi >> (8 * (s - 8)));
+        }
         return p + nd + 1;
     }
     if (e < 0 && e >= -4) { /* 0.000ddd: -e - 1 zeros after the point */
         COPY(p, "0.000000", 8);
-        COPY(p + 1 - e, dig, 16);
+        store8(p + 1 - e, lo);
+        store8(p + 9 - e, hi);
         return p + 1 - e + nd;
     }
-    p[0] = dig[0]; /* d.ddde+XX */
+    p[0] = (char)(lo & 0xff); /* d.ddde+XX */
     if (nd > 1) {
         p[1] = '.';
-        COPY(p + 2, dig + 1, 16);
+        store8(p + 2, (lo >> 8) | (hi << 56));
+        store8(p + 10, hi >> 8);
         p += nd + 1;
     } else {
         p += 1;
