@@ -232,6 +232,30 @@ def test_tables_match_savetxt_byte_for_byte(lib):
     assert out.getvalue() == _savetxt(table)
 
 
+def test_write_rows_to_binary_and_text_files(lib, tmp_path):
+    """The bytes route (a binary file gets the C buffer as it is) and the text route (str pieces
+    of TEXT_BLOCK rows) write the same text as np.savetxt, header included."""
+    rng = np.random.default_rng(5)
+    table = rng.normal(size=(2 * csvout.TEXT_BLOCK + 37, 28)) * 10.0 ** rng.integers(-9, 9, (1, 28))
+    table[::40, 2] = np.nan
+    expected = "a,b\n" + _savetxt(table)
+    raw = io.BytesIO()
+    csvout.write_text(raw, "a,b\n")
+    csvout.write_rows(raw, table, block=100)
+    assert raw.getvalue() == expected.encode("ascii")
+    text = io.StringIO()
+    csvout.write_text(text, "a,b\n")
+    csvout.write_rows(text, table)
+    assert text.getvalue() == expected
+    with csvout.open_csv(tmp_path / "r.csv") as f:
+        csvout.write_text(f, "a,b\n")
+        csvout.write_rows(f, table[:0])  # nothing
+        csvout.write_rows(f, table)
+    with open(tmp_path / "old.csv", "w") as f:  # text mode, as np.savetxt's file
+        f.write(expected)
+    assert (tmp_path / "r.csv").read_bytes() == (tmp_path / "old.csv").read_bytes()
+
+
 def test_write_csv_matches_savetxt(lib, tmp_path):
     rng = np.random.default_rng(2)
     cols = {"time": np.arange(1001) * 1e-3, "f_e": rng.normal(size=1001) * 40,

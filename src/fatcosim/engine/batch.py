@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Callable, TextIO
 
 from .child import ChildRunner, run_isolated
+from .csvout import open_csv
 from .interrupt import StopSignals, exit_status
 from .outdir import OutputLock, StagedDir, check_output_root, remove_stale
 from .results import finish_run
@@ -93,7 +94,7 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: bool = True,
                     print(f"error: {out}: cannot write: {exc.strerror or exc}", file=stream)
                     return EXIT_FAILED
                 try:
-                    with open(staged.path / "result.csv", "w") as csv:
+                    with open_csv(staged.path / "result.csv") as csv:
                         rec = Recorder(scenario, csv=csv)
                         run_status, metrics, log = run_isolated(
                             runner, scenario, fmu, rec,

@@ -10,25 +10,35 @@ values it cannot decide (see the C file), so the text is byte-for-byte the same
 
 Without a C compiler (or when the build fails) the same text comes from Python's ``%``
 (`format_rows_python`), after one RuntimeWarning per process.
+
+`write_rows` takes a text file or a binary one. To a binary file the C formatter's bytes go
+as they are, straight from its buffer: no ``bytes``, no ``str``, no encoding (a text file's
+route costs about 0.3-0.5 us a row more, most of it decoding and re-encoding ~400 bytes a
+row; ``benchmarks/bench_recorder.py``). `open_csv` opens result.csv in binary mode where
+that writes the same bytes as text mode (``os.linesep`` is ``"\n"``), else as text.
 """
 
 from __future__ import annotations
 
 import ctypes
+import io
+import os
 import threading
 import warnings
-from typing import TextIO
 
 import numpy as np
 
 __all__ = ["CSV_FORMAT", "FormatterUnavailable", "format_rows", "format_rows_python",
-           "load_formatter", "write_rows"]
+           "load_formatter", "open_csv", "write_rows", "write_text"]
 
 #: Number format of result.csv (the C formatter writes exactly this).
 CSV_FORMAT = "%.12g"
 
 #: Rows formatted per foreign call by `write_rows` (a buffer of 24 bytes a value).
 BLOCK = 4096
+#: Rows per ``str`` when `write_rows` writes to a text file: a str of 4096 rows (1.6 MB) costs
+#: more to make and encode than 16 of 256 rows (measured 1.6 against 1.2 us a row).
+TEXT_BLOCK = 256
 
 
 class FormatterUnavailable(RuntimeError):
@@ -83,17 +93,25 @@ def format_rows_python(table) -> str:
     return "".join([row % tuple(r) for r in table.tolist()])
 
 
-def _format_native(fn, table: np.ndarray) -> str:
+def _format_into(fn, table: np.ndarray) -> memoryview:
+    """The rows' text as a view of this thread's buffer (valid until the thread's next call)."""
     nrows, ncols = table.shape
     if not nrows:
-        return ""
+        return memoryview(b"")
     buf = getattr(_local, "buf", None)
     cap = len(buf) if buf is not None else 0
     n = fn(table.ctypes.data, nrows, ncols, ctypes.addressof(buf) if buf is not None else None, cap)
     if n < 0:  # the buffer is too small: -n bytes are needed
         buf = _local.buf = ctypes.create_string_buffer(max(-n, 2 * cap))
+        _local.view = memoryview(buf).cast("B")
         n = fn(table.ctypes.data, nrows, ncols, ctypes.addressof(buf), len(buf))
-    return ctypes.string_at(buf, n).decode("ascii")
+    return _local.view[:n]
+
+
+def _format_native(fn, table: np.ndarray) -> str:
+    if not len(table):
+        return ""
+    return str(_format_into(fn, table), "ascii")
 
 
 def format_rows(table, native: bool | None = None) -> str:
@@ -122,8 +140,44 @@ def format_rows(table, native: bool | None = None) -> str:
     return _format_native(fn, table)
 
 
-def write_rows(f: TextIO, table, block: int = BLOCK) -> None:
-    """Write the rows of ``table`` to the text file ``f`` as `format_rows` gives them, ``block`` rows at a time."""
+def _is_binary(f) -> bool:
+    return isinstance(f, (io.RawIOBase, io.BufferedIOBase))
+
+
+def write_rows(f, table, block: int = BLOCK) -> None:
+    """Write the rows of ``table`` to ``f`` as `format_rows` gives them, ``block`` rows at a time.
+
+    ``f`` is a text file, or a binary one (`io.RawIOBase` or `io.BufferedIOBase`), which gets the
+    ASCII bytes of the same text (``\n``-ended lines, untranslated) straight from the C
+    formatter's buffer. A text file gets ``str`` pieces of at most :data:`TEXT_BLOCK` rows.
+    """
     table = _as_table(table)
+    if not len(table):
+        return
+    if _is_binary(f):
+        try:
+            fn = load_formatter()
+        except FormatterUnavailable:
+            fn = None
+        if fn is not None:
+            for i in range(0, len(table), block):
+                f.write(_format_into(fn, table[i:i + block]))
+            return
+        for i in range(0, len(table), block):  # the fallback (it warns once)
+            f.write(format_rows(table[i:i + block]).encode("ascii"))
+        return
+    block = min(block, TEXT_BLOCK)
     for i in range(0, len(table), block):
         f.write(format_rows(table[i:i + block]))
+
+
+def write_text(f, text: str) -> None:
+    """Write ``text`` (a header line) to a text or binary file (as UTF-8), beside `write_rows`."""
+    f.write(text.encode("utf-8") if _is_binary(f) else text)
+
+
+def open_csv(path):
+    """Open ``path`` to write result.csv: binary (`write_rows`'s fast way) where the text written
+    in text mode would be the same bytes, i.e. where ``os.linesep`` is ``"\n"``; else text mode
+    (``"w"``, lines ended by ``os.linesep`` as np.savetxt's). Use `write_text` and `write_rows`."""
+    return open(path, "wb") if os.linesep == "\n" else open(path, "w")

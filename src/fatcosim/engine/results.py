@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .csvout import write_rows
+from .csvout import open_csv, write_rows, write_text
 
 __all__ = ["COLUMNS", "COLUMN_UNITS", "METRIC_UNITS", "RunResult", "compute_metrics", "write_csv", "read_csv",
            "write_metrics", "write_units", "metric_units", "UNITS_SUFFIX", "save_run", "finish_run", "thin_csv"]
@@ -132,9 +132,9 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], *, every: int = 
     header = ",".join(f'"{n}"' if quoted else n for n in names)
     # the text np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.12g")
     # writes, formatted in C (csvout)
-    with open(path, "w") as f:
+    with open_csv(path) as f:
         if header:
-            f.write(header + "\n")
+            write_text(f, header + "\n")
         write_rows(f, data)
 
 

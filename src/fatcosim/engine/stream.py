@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TextIO
+from typing import IO
 
 import numpy as np
 
-from .csvout import CSV_FORMAT, write_rows
+from .csvout import CSV_FORMAT, write_rows, write_text
 from .derived import DERIVED, MEASURED, derive
 from .results import COLUMNS
 from .sanity import SanityAccumulator
@@ -114,8 +114,9 @@ class Recorder:
     ----------
     scenario : Scenario
         For its references (derived columns), ``run.t_eval`` and ``run.output_every``.
-    csv : text file, optional
-        An open file: the header is written now, the kept rows as they come.
+    csv : file, optional
+        An open file, text or binary (`fatcosim.engine.csvout.open_csv`, the faster): the
+        header is written now, the kept rows as they come.
     keep : bool
         Keep the kept rows in memory too (:meth:`columns`).
     every : int, optional
@@ -145,7 +146,7 @@ class Recorder:
     the rest, so read the results after it.
     """
 
-    def __init__(self, scenario, csv: TextIO | None = None, keep: bool = False,
+    def __init__(self, scenario, csv: IO | None = None, keep: bool = False,
                  every: int | None = None, observers: list | None = None) -> None:
         self.references = scenario.references
         self.every = max(1, int(scenario.run.output_every if every is None else every))
@@ -164,7 +165,7 @@ class Recorder:
         self._written_at = time.monotonic()
         self.last_time: float | None = None
         if csv is not None:
-            csv.write(",".join(COLUMNS) + "\n")
+            write_text(csv, ",".join(COLUMNS) + "\n")
 
     def add(self, rows: np.ndarray) -> None:
         """One chunk of :data:`~fatcosim.engine.derived.MEASURED` rows (accounted once
