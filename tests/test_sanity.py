@@ -112,3 +112,22 @@ def test_chunks_give_the_same_warnings(scenario):
         acc.update({k: v[lo:lo + 97] for k, v in cols.items()})
     acc.update({k: v[:0] for k, v in cols.items()})  # an empty chunk changes nothing
     assert acc.warnings() == whole and len(whole) == 3
+
+
+def test_fk_errors_are_the_formula_to_the_bit():
+    """_fk_errors (one cos and one sin call over radians and degrees) gives each value of
+    hypot(l1 cos a + l2 cos(a + b) - x, l1 sin a + l2 sin(a + b) - y) exactly."""
+    from fatcosim.engine.sanity import DEG, _fk_errors
+
+    rng = np.random.default_rng(3)
+    q1, q2 = rng.normal(size=(2, 5000)) * 3.0
+    q1[::97] *= 57.3  # degree-sized angles
+    q1[5], q2[7], q1[9] = np.nan, np.inf, -0.0
+    x, y = rng.normal(size=(2, 5000)) * 0.05
+    l1, l2 = 0.05, 0.035
+    with np.errstate(invalid="ignore"):  # cos(inf)
+        for got, scale in zip(_fk_errors(q1, q2, x, y, l1, l2), (1.0, DEG)):
+            a, b = scale * q1, scale * q2
+            want = np.hypot(l1 * np.cos(a) + l2 * np.cos(a + b) - x,
+                            l1 * np.sin(a) + l2 * np.sin(a + b) - y)
+            assert np.array_equal(got.view(np.uint64), want.view(np.uint64))

@@ -51,12 +51,34 @@ DEG = math.pi / 180.0
 _TURN = 2.0 * math.pi
 
 
-def _fk_error(q1, q2, x, y, l1, l2, scale) -> np.ndarray:
-    a, b = scale * q1, scale * q2
-    return np.hypot(l1 * np.cos(a) + l2 * np.cos(a + b) - x, l1 * np.sin(a) + l2 * np.sin(a + b) - y)
+def _fk_errors(q1, q2, x, y, l1, l2) -> tuple[np.ndarray, np.ndarray]:
+    """The distance of the tip (x, y) from the kinematics applied to the angles read as radians
+    and as degrees: hypot(l1 cos a + l2 cos(a + b) - x, l1 sin a + l2 sin(a + b) - y) with
+    (a, b) = (q1, q2) and (DEG q1, DEG q2), one cos and one sin call over both."""
+    n = q1.size
+    ang = np.empty(4 * n)
+    ang[:n] = q1
+    np.add(q1, q2, out=ang[n:2 * n])
+    np.multiply(DEG, q1, out=ang[2 * n:3 * n])
+    np.multiply(DEG, q2, out=ang[3 * n:])
+    ang[3 * n:] += ang[2 * n:3 * n]  # DEG q1 + DEG q2
+    c, s = np.cos(ang).reshape(2, 2, n), np.sin(ang).reshape(2, 2, n)
+    c *= np.array([l1, l2])[None, :, None]  # l1 cos a, l2 cos(a + b), for both scales
+    s *= np.array([l1, l2])[None, :, None]
+    dx = c[:, 0] + c[:, 1]
+    dx -= x
+    dy = s[:, 0] + s[:, 1]
+    dy -= y
+    err = np.hypot(dx, dy)
+    return err[0], err[1]
 
 
 def _max(a: np.ndarray) -> float:
+    """The largest finite value (-inf if none)."""
+    if a.size:
+        m = float(a.max())  # NaN if any is, +inf if any is: then filter
+        if math.isfinite(m):
+            return m
     a = a[np.isfinite(a)]
     return float(a.max()) if a.size else -math.inf
 
@@ -108,8 +130,9 @@ class SanityAccumulator:
         self.q_max = max(self.q_max, _max(np.abs(q1)), _max(np.abs(q2)))
         x, y = (np.asarray(chunk[k], dtype=float) for k in ("x", "y"))
         l1, l2 = self.scenario.controller.kinematics
-        self.fk_rad = max(self.fk_rad, _max(_fk_error(q1, q2, x, y, l1, l2, 1.0)))
-        self.fk_deg = max(self.fk_deg, _max(_fk_error(q1, q2, x, y, l1, l2, DEG)))
+        rad, deg = _fk_errors(q1, q2, x, y, l1, l2)
+        self.fk_rad = max(self.fk_rad, _max(rad))
+        self.fk_deg = max(self.fk_deg, _max(deg))
 
     def _f_d(self, t: np.ndarray) -> None:
         f_d = self.scenario.references.f_d
