@@ -284,3 +284,19 @@ def test_reused_plant_with_table_files_jumps_and_chirps():
     for f, o in zip(fresh, out):
         assert o.status == "complete"
         assert (o.metrics["max_abs_ef"], o.metrics["t_contact"]) == (f["max_abs_ef"], f["t_contact"])
+
+
+def test_the_pipe_from_the_child_holds_many_chunks():
+    """The child's loop must not wait on the parent while the Recorder works on a batch: the
+    pipe holds PIPE_BYTES (about 22 chunks of 256 rows) where Linux allows it."""
+    import fcntl
+    import sys
+    from fatcosim.engine import child
+    if not sys.platform.startswith("linux"):
+        pytest.skip("F_SETPIPE_SZ is Linux's")
+    limit = int(open("/proc/sys/fs/pipe-max-size").read())
+    with child.ChildRunner() as r:
+        r._start()
+        size = fcntl.fcntl(r.proc.stdout.fileno(), fcntl.F_GETPIPE_SZ)
+    assert size == min(child.PIPE_BYTES, limit) if limit >= child.PIPE_BYTES else size >= 65536
+    assert child.PIPE_BYTES >= 20 * 256 * 23 * 8  # 20 chunks of 23 doubles a row

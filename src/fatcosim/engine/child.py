@@ -57,6 +57,25 @@ def _write_frame(fd: int, obj) -> None:
         view = view[n:]
 
 
+#: Bytes the pipe from the child holds (Linux's limit for a user, /proc/sys/fs/pipe-max-size).
+PIPE_BYTES = 1 << 20
+
+
+def _widen_pipe(fd: int) -> int:
+    """Let the pipe from the child hold :data:`PIPE_BYTES` (about 22 chunks of 256 rows) where the
+    system allows it, instead of the default 64 kB (one chunk): while the parent's Recorder works
+    on a batch (about 10 ms for 4096 rows), the child's loop keeps running instead of waiting to
+    write. Returns the pipe's size (unchanged where it cannot be set)."""
+    import fcntl
+    try:
+        return fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+    except (AttributeError, OSError):  # not Linux, or above the system's limit
+        try:
+            return fcntl.fcntl(fd, fcntl.F_GETPIPE_SZ)
+        except (AttributeError, OSError):
+            return 0
+
+
 class _FrameReader:
     """Reads length-prefixed pickles from a file descriptor, never blocking past a deadline."""
 
@@ -149,6 +168,7 @@ class ChildRunner:
         self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
                                      start_new_session=True, env=env, close_fds=True)
+        _widen_pipe(self.proc.stdout.fileno())
         self._reader = _FrameReader(self.proc.stdout.fileno())
         self.runs_served = 0
 
