@@ -262,3 +262,16 @@ def test_a_library_whose_layout_differs_is_refused_naming_the_fields():
     with pytest.raises(native.NativeBuildError, match=r"struct layout differs .*sizeof \(C \d+, Python 1\), "
                                                       r"n \(C \d+, Python -5\)"):
         native.library("fat_engine").load("fl_layout", [("sizeof", 1), ("n", -5), ("N", cloop._FatLoop.N.offset)])
+
+
+def test_without_the_loop_library_the_python_loop_runs_and_says_why(plant_fmu, tmp_path, monkeypatch):
+    from fatcosim.control import fast
+    fast.load_kernel()  # the kernel is loaded already (a process that ran before); the loop cannot be built
+    monkeypatch.setattr(cloop, "_run", None)
+    monkeypatch.setenv("FATCOSIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("CC", "no-such-compiler")
+    s = load_scenario(PAPER / "4.1_ke40k.toml", ["run.stop_time=0.05"])
+    r = run_scenario(s, fmu=plant_fmu)
+    assert r.metrics["loop"] == "python"
+    assert "the engine's C loop is unavailable: C compiler 'no-such-compiler' not found" in r.metrics["loop_python_why"]
+    assert r.stable and len(r.columns["time"]) == 51
