@@ -14,7 +14,7 @@ Without a C compiler (or when the build fails) the same text comes from Python's
 `write_rows` takes a text file or a binary one. To a binary file the C formatter's bytes go
 as they are, straight from its buffer: no ``bytes``, no ``str``, no encoding (a text file's
 route costs about 0.3-0.5 us a row more, most of it decoding and re-encoding ~400 bytes a
-row; ``benchmarks/bench_recorder.py``). `open_csv` opens result.csv in binary mode where
+row, measured once beside the text route). `open_csv` opens result.csv in binary mode where
 that writes the same bytes as text mode (``os.linesep`` is ``"\n"``), else as text.
 """
 
