@@ -282,8 +282,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=10_000, help="steps per in-process measurement (default 10000)")
     ap.add_argument("--repeat", type=int, default=5, help="repetitions (default 5)")
-    ap.add_argument("--process-lengths", type=float, nargs=2, default=(1.0, 31.0), metavar=("T1", "T2"),
-                    help="simulated seconds of the two whole-process runs (default 1 31)")
+    ap.add_argument("--process-lengths", type=float, nargs=2, default=(1.0, 301.0), metavar=("T1", "T2"),
+                    help="simulated seconds of the two whole-process runs (default 1 301: with 30 s between them, start-up noise of 0.4 s was 13 us a step on the shared machine)")
     ap.add_argument("--quick", action="store_true",
                     help="skip the whole-process runs and the whole paper-gain cases")
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
