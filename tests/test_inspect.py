@@ -26,7 +26,8 @@ DEG = math.pi / 180
 
 def setup_of(s):
     return PlantSetup(s.plant.parameters, s.plant.variables, s.plant.parameter_names,
-                      env_parameters(s), tuple(s.controller.kinematics), "s.toml")
+                      env_parameters(s), tuple(s.controller.kinematics), "s.toml",
+                      s.plant.interface, s.plant.rtol)
 
 
 @pytest.mark.parametrize("name, tokens", [
@@ -112,6 +113,23 @@ def test_model_exchange_only_fmu(plant_fmu, tmp_path):
     assert ins.interfaces == ["Model Exchange"]
     assert all(p.how == "same name" for p in ins.proposals)
     assert ins.probe.error == "the probe needs a co-simulation interface"
+
+
+def test_scenario_check_uses_the_scenarios_interface(plant_fmu, tmp_path, capsys):
+    """`inspect --scenario` checks the interface the run would drive: [plant] interface = "cs" on
+    an FMU that offers only Model Exchange is refused before a run, as the run refuses it."""
+    import re
+    from fatcosim.cli import main
+    me = rewrite_model_description(plant_fmu, tmp_path / "me.fmu", lambda x: re.sub(
+        r"\s*<CoSimulation.*?</CoSimulation>", "", x, flags=re.S))
+    cs = load_scenario(KE40K, [f"plant.fmu='{me}'", 'plant.interface="cs"'])
+    assert inspect_fmu(me, setup_of(cs)).check == [
+        "has no co-simulation interface (it offers Model Exchange); fatcosim runs FMI 2.0/3.0 "
+        "co-simulation and FMI 2.0 Model Exchange FMUs"]
+    auto = load_scenario(KE40K, [f"plant.fmu='{me}'"])
+    assert inspect_fmu(me, setup_of(auto)).check == []  # "auto" takes Model Exchange
+    assert main(["inspect", str(me), "--scenario", str(KE40K), "--set", 'plant.interface="cs"']) != 0
+    assert "has no co-simulation interface" in capsys.readouterr().out
 
 
 def test_declared_units_give_the_factor(plant_fmu, tmp_path):

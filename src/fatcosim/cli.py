@@ -192,7 +192,8 @@ def _cmd_inspect(args) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_INPUT
         setup = PlantSetup(s.plant.parameters, s.plant.variables, s.plant.parameter_names,
-                           env_parameters(s), tuple(s.controller.kinematics), str(args.scenario))
+                           env_parameters(s), tuple(s.controller.kinematics), str(args.scenario),
+                           s.plant.interface, s.plant.rtol)
         if fmu is None:  # the scenario's plant (the default one is built when missing or stale)
             from .engine.master import resolve_fmu
             try:

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
-from .fmu import (CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, FMUPlant, PlantError,
+from .fmu import (CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, FMUPlant, PlantError, interface_options,
                   _CONTRACT_SI, _SI, read_plant_description)
 
 __all__ = ["inspect_fmu", "propose_mapping", "check_setup", "Inspection", "Proposal", "VariableRow", "PlantSetup", "Probe",
@@ -165,7 +165,8 @@ class PlantSetup(NamedTuple):
     """A scenario's plant tables, to check against the FMU (what `fatcosim.engine.master`
     passes to `FMUPlant`): ``environment`` as `fatcosim.scenario.schema.env_parameters`
     gives it (empty when the scenario has no ``[environment]``), ``kinematics`` the
-    controller's (l1, l2) [m], ``label`` the scenario file for messages."""
+    controller's (l1, l2) [m], ``label`` the scenario file for messages, ``interface`` and
+    ``rtol`` the scenario's ``[plant] interface`` ("auto", "cs" or "me") and ``rtol``."""
 
     parameters: Mapping[str, Any]
     variables: Mapping[str, Any]
@@ -173,6 +174,8 @@ class PlantSetup(NamedTuple):
     environment: Mapping[str, Any]
     kinematics: tuple[float, float]
     label: str = "the scenario"
+    interface: str = "auto"
+    rtol: float | None = None
 
 
 @dataclass
@@ -523,10 +526,12 @@ def inspect_fmu(path, setup: PlantSetup | None = None, *, probe: bool = False,
 
 def check_setup(path, setup: PlantSetup) -> tuple[list[str], list[str]]:
     """The problems (empty: the run would load) and notes of a scenario's mapping, from
-    `FMUPlant`'s load-time checks and the kinematics comparison; nothing of the FMU runs."""
+    `FMUPlant`'s load-time checks (for the interface the run would drive, ``[plant] interface``)
+    and the kinematics comparison; nothing of the FMU runs."""
     try:
         plant = FMUPlant(path, setup.parameters, variables=setup.variables,
-                         parameter_names=setup.parameter_names, environment=setup.environment)
+                         parameter_names=setup.parameter_names, environment=setup.environment,
+                         **interface_options(path, setup.interface, setup.rtol))
     except PlantError as exc:
         return (exc.problems or [str(exc).split(": ", 1)[-1]]), []
     try:
