@@ -72,7 +72,13 @@ def main(argv=None) -> int:
         with Engine(**kw) as engine:
             info = engine.info
             outs = list(engine.run_many(specs))
-        t_engine = time.perf_counter() - t0
+            t_engine = time.perf_counter() - t0
+            # the same batch again on the started engine (workers and their plants' processes up):
+            # what each further generation of a tune costs
+            t1 = time.perf_counter()
+            warm_outs = list(engine.run_many(specs))
+            t_warm = time.perf_counter() - t1
+        warm_loop = sum(o.metrics["us_per_step"] * 1e-6 * (o.metrics["steps"] + 1) for o in warm_outs)
         loop = sum(o.metrics["us_per_step"] * 1e-6 * (o.metrics["steps"] + 1) for o in outs)
         run_wall = sum(o.metrics["wall_s"] for o in outs)
 
@@ -97,7 +103,9 @@ def main(argv=None) -> int:
           f"sweep {1e3 * (t_sweep - loop) / n:.1f} ms")
     workers = info.get("workers") or 1
     print(f"engine time / (closed-loop time / {workers} worker(s)): {t_engine / (loop / workers):.2f} "
-          "(goal for 400 evaluations on 2 cores: <= 2)")
+          "(goal for 400 evaluations on 2 cores: <= 2; the engine's start included)")
+    print(f"the same {n} runs again on the started engine: {t_warm:.2f} s, {n / t_warm:.1f} runs/s, "
+          f"{t_warm / (warm_loop / workers):.2f} x (closed-loop time / {workers} worker(s))")
     return 0
 
 
