@@ -178,14 +178,15 @@ def test_bad_output_location_found_before_the_run(tmp_path, case, capsys):
 
 
 def test_reused_folder_replaced_whole(tmp_path, capsys):
+    """A run folder fatcosim wrote (its marker lists every file) is replaced whole: the figures of
+    the earlier run, with plots, do not survive a run without them."""
     out = tmp_path / "out"
-    (out / "4.1_ke40k").mkdir(parents=True)
-    (out / "4.1_ke40k" / "stale.png").write_bytes(b"old")
-    (out / "4.1_ke40k" / "metrics.json").write_text('{"stable": true}')
+    assert main(["run", str(S40K), "--out", str(out), "--quiet", "--set", "run.stop_time=0.05"]) == 0
+    assert (out / "4.1_ke40k" / "force.png").is_file()
     assert main(["run", str(S40K), "--out", str(out), "--quiet", "--no-plots",
                  "--set", "run.stop_time=0.1"]) == 0
     files = sorted(p.name for p in (out / "4.1_ke40k").iterdir())
-    assert files == ["metrics.json", "result.csv", "result.csv.units.json", "scenario.toml"]
+    assert files == [".fatcosim-owner.json", "metrics.json", "result.csv", "result.csv.units.json", "scenario.toml"]
     assert json.loads((out / "4.1_ke40k" / "metrics.json").read_text())["planned_steps"] == 100
 
 
@@ -266,7 +267,7 @@ def test_a_file_in_the_way_is_never_replaced(tmp_path, capsys):
     (out / "4.1_ke40k").mkdir()
     (out / "4.1_ke40k" / "notes.txt").write_text("mine")
     assert main(["run", str(S40K), "--out", str(out), "--quiet"]) == 2
-    assert "is not a fatcosim run folder" in capsys.readouterr().err
+    assert "not a folder fatcosim wrote" in capsys.readouterr().err
     assert (out / "4.1_ke40k" / "notes.txt").read_text() == "mine"
 
 

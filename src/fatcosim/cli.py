@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 import time
 from pathlib import Path
@@ -12,12 +13,17 @@ from . import __version__
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
+#: Errors of a write that no command input could avoid (a full disk or quota, a too large file).
+_WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 _EPILOG = """\
 exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out or failed
-(results up to then are kept); 2 bad input (scenario file, --set, FMU, output folder or
-a second writer on it); 3 the FMU build failed; 130 / 143 stopped by SIGINT / SIGTERM
-(partial results saved and marked interrupted).
+(results up to then are kept), or writing the results failed (a full disk: one line,
+nothing half-written kept); 2 bad input (scenario file, --set, FMU, an output folder
+fatcosim did not write, or a second writer on it); 3 the FMU build failed; 130 / 143
+stopped by SIGINT / SIGTERM (partial results saved and marked interrupted).
+output folders: fatcosim replaces only a folder it wrote (its .fatcosim-owner.json marker
+lists every file in it); any other folder in the way is refused, naming its files.
 docs: README.md, docs/scenarios.md (scenario format), docs/plant.md (the plant FMU)."""
 
 
@@ -273,7 +279,9 @@ def _override_options(p, set_help: str | None = "override for every run (as in `
 
 def _force_option(p) -> None:
     p.add_argument("--force", action="store_true",
-                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall time)")
+                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall "
+                        "time); it has no other meaning: no flag lets fatcosim replace an output folder it did "
+                        "not write (docs/execution.md)")
 
 
 def _cmd_sweep(args) -> int:
@@ -621,6 +629,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a Ctrl-C before the runs' own handling is in place
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a full disk where a command did not catch it itself: one line, no traceback
+        if exc.errno not in _WRITE_ERRNOS:
+            raise
+        from .engine.outdir import write_failure
+        print(write_failure(f"fatcosim {args.command}", exc, "what was being written is incomplete"),
+              file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":  # pragma: no cover

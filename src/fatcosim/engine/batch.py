@@ -18,7 +18,7 @@ from typing import Callable, TextIO
 from .child import ChildRunner, run_isolated
 from .csvout import open_csv
 from .interrupt import StopSignals, exit_status
-from .outdir import OutputLock, StagedDir, check_output_root, remove_stale
+from .outdir import OutputLock, StagedDir, check_output_root, remove_stale, write_failure
 from .results import finish_run
 from .stream import Recorder
 
@@ -89,9 +89,9 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: bool = True,
                 if stop.signum is not None:
                     break
                 try:
-                    staged = StagedDir(out, scenario.name)
+                    staged = StagedDir(out, scenario.name, "run")
                 except OSError as exc:
-                    print(f"error: {out}: cannot write: {exc.strerror or exc}", file=stream)
+                    print(write_failure(str(out), exc, "no further scenario run"), file=stream)
                     return EXIT_FAILED
                 try:
                     with open_csv(staged.path / "result.csv") as csv:
@@ -103,9 +103,11 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: bool = True,
                         metrics["reason"] = f"interrupted by {stop.name}"
                     finish_run(staged.path, scenario, metrics, log, plots=plots)
                     folder = staged.commit()
+                except OutputError as exc:  # the folder in the way changed during the run
+                    print(f"error: {exc}", file=stream)
+                    return EXIT_INPUT
                 except OSError as exc:  # a full disk, a folder removed under us: nothing half-written stays
-                    print(f"error: {scenario.name}: writing its results failed ({exc.strerror or exc}); "
-                          "nothing of this run is kept", file=stream)
+                    print(write_failure(scenario.name, exc, "nothing of this run is kept"), file=stream)
                     return EXIT_FAILED
                 finally:
                     staged.discard()

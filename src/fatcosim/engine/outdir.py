@@ -8,18 +8,27 @@
   ``fatcosim`` writing into the same output folder stops with a clear error.
 - :func:`check_output_root`: before any run starts, the output root can be made and
   written, and every run folder's name is valid there.
+- Ownership: every folder fatcosim makes for output holds a marker, :data:`MARKER`, that
+  names the kind of folder and every file fatcosim wrote there (relative paths).
+  :func:`check_replaceable` allows replacing a folder only when it is absent, empty, or
+  marked with every file in it listed; :class:`OwnedFolder` keeps the marker of a folder
+  written as it goes (sweep, tune, baselines) one step ahead of the files. See
+  docs/execution.md, "Output folders: what fatcosim replaces".
 """
 
 from __future__ import annotations
 
 import errno
 import fcntl
+import json
 import os
 import shutil
+import stat
 import uuid
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
-__all__ = ["OutputError", "OutputLock", "StagedDir", "check_output_root", "remove_stale", "PART", "RUN_MARKERS"]
+__all__ = ["OutputError", "OutputLock", "StagedDir", "OwnedFolder", "check_output_root", "check_replaceable",
+           "clear_owned", "read_marker", "write_marker", "write_failure", "remove_stale", "PART", "MARKER", "KINDS"]
 
 #: Marker in the temporary names of folders being written.
 PART = ".part-"
@@ -34,14 +43,205 @@ def _part_name(name: str) -> str:
     return f".{name}{PART}{os.getpid()}-{uuid.uuid4().hex[:6]}"
 
 
-#: Files by which a folder is recognised as a run folder of fatcosim (and may be replaced).
-RUN_MARKERS = ("metrics.json", "result.csv", "scenario.toml")
+#: The marker file of a folder fatcosim made: ``{"written_by": "fatcosim", "kind", "version", "files"}``.
+MARKER = ".fatcosim-owner.json"
+#: The kinds of folder a marker names (the command, or the report's run folders: "run").
+KINDS = ("run", "report", "sweep", "tune", "baselines")
+#: How many of the files in the way an error names before "and N more".
+_SHOWN = 5
 
 
-def check_output_root(root: str | Path, names=(), markers: tuple[str, ...] | None = RUN_MARKERS) -> Path:
+def _version() -> str:
+    from .. import __version__
+    return __version__
+
+
+def _listed_paths(folder: Path, files) -> set[str]:
+    """The marker's list as a set, refusing what fatcosim never writes (absolute paths, ``..``)."""
+    out = set()
+    if not isinstance(files, list):
+        raise OutputError(f"{folder / MARKER}: not a valid fatcosim marker (\"files\" is not a list); "
+                          f"not replacing {folder}")
+    for f in files:
+        p = PurePosixPath(f) if isinstance(f, str) else None
+        if p is None or not f or "\0" in f or p.is_absolute() or ".." in p.parts or str(p) != f:
+            raise OutputError(f"{folder / MARKER}: not a valid fatcosim marker (it lists {f!r}, which is not a "
+                              f"plain path inside the folder); not replacing {folder}")
+        out.add(f)
+    return out
+
+
+def read_marker(folder: str | Path) -> dict | None:
+    """The marker of ``folder`` (kind, version, files as a set), or None when it has none.
+
+    Raises
+    ------
+    OutputError
+        A marker that is not valid JSON, not of fatcosim, or lists a path outside the folder.
+    """
+    folder = Path(folder)
+    path = folder / MARKER
+    if not path.exists() and not path.is_symlink():
+        return None
+    bad = f"{path}: not a valid fatcosim marker"
+    if path.is_symlink() or not path.is_file():
+        raise OutputError(f"{bad} (not a plain file); not replacing {folder}")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise OutputError(f"{bad} ({type(exc).__name__}); not replacing {folder}") from None
+    if not isinstance(data, dict) or data.get("written_by") != "fatcosim" or data.get("kind") not in KINDS:
+        raise OutputError(f"{bad} (no \"written_by\": \"fatcosim\" with a known \"kind\"); not replacing {folder}")
+    return {"kind": data["kind"], "version": data.get("version"), "files": _listed_paths(folder, data.get("files"))}
+
+
+def write_marker(folder: str | Path, kind: str, files) -> None:
+    """Write ``folder``'s marker listing ``files`` (relative paths), atomically (a temporary file
+    renamed; the temporary name is the marker's own and never counts as a file in the way)."""
+    folder = Path(folder)
+    data = {"written_by": "fatcosim", "kind": kind, "version": _version(), "files": sorted(set(files))}
+    tmp = folder / (MARKER + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, folder / MARKER)
+
+
+def _walk_files(folder: Path) -> list[str]:
+    """Every entry of ``folder`` that is not a folder (files, links, devices), as relative paths,
+    without following links; the marker and its temporary file left out."""
+    out = []
+    for dirpath, dirnames, filenames in os.walk(folder, followlinks=False):
+        rel = Path(dirpath).relative_to(folder)
+        for d in list(dirnames):
+            if os.path.islink(os.path.join(dirpath, d)):  # a link to a folder counts as a file
+                dirnames.remove(d)
+                filenames.append(d)
+        for f in filenames:
+            r = (rel / f).as_posix()
+            if r not in (MARKER, MARKER + ".tmp"):
+                out.append(r)
+    return sorted(out)
+
+
+def _not_ours(folder: Path, listed: set[str]) -> list[str]:
+    """The entries of ``folder`` fatcosim cannot prove it wrote: not listed, or not a plain file."""
+    out = []
+    for r in _walk_files(folder):
+        if r not in listed or not stat.S_ISREG(os.lstat(folder / r).st_mode):
+            out.append(r)
+    return out
+
+
+def _few(names: list[str]) -> str:
+    shown = ", ".join(names[:_SHOWN])
+    return shown + (f" and {len(names) - _SHOWN} more" if len(names) > _SHOWN else "")
+
+
+def check_replaceable(folder: str | Path, kind: str) -> dict | None:
+    """Check that fatcosim may replace (or empty) ``folder`` with a folder of ``kind``.
+
+    Allowed: an absent folder, an empty one, or one whose marker is of ``kind`` and lists
+    every file in it (a listed file that is gone is fine). Returns the marker (None for an
+    absent or empty folder).
+
+    Raises
+    ------
+    OutputError
+        One line naming the folder and the files in the way (a few, then "and N more"):
+        a file or a link where the folder goes, a folder without a marker, an invalid
+        marker, a marker of another kind, or files the marker does not list.
+    """
+    folder = Path(folder)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise OutputError(f"{folder}: exists and is not a folder; fatcosim replaces only folders it wrote")
+    if not folder.exists() or not any(folder.iterdir()):
+        return None
+    marker = read_marker(folder)
+    advice = "move them away or choose another --out"
+    if marker is None:
+        raise OutputError(f"{folder}: not a folder fatcosim wrote (no {MARKER}); not replacing it, it holds "
+                          f"{_few(_walk_files(folder)) or 'empty folders'} ({advice})")
+    if marker["kind"] != kind:
+        raise OutputError(f"{folder}: a fatcosim {marker['kind']} folder, not a {kind} folder; not replacing it "
+                          "(remove it yourself or choose another --out)")
+    foreign = _not_ours(folder, marker["files"])
+    if foreign:
+        raise OutputError(f"{folder}: holds {len(foreign)} file(s) fatcosim did not write: {_few(foreign)}; "
+                          f"not replacing it ({advice})")
+    return marker
+
+
+def clear_owned(folder: str | Path, kind: str) -> None:
+    """Empty ``folder`` of what fatcosim wrote there, after :func:`check_replaceable` passes:
+    each file found (all listed) is removed, then the empty subfolders, then the marker."""
+    folder = Path(folder)
+    if check_replaceable(folder, kind) is None:
+        return
+    for r in _walk_files(folder):
+        (folder / r).unlink()
+    for dirpath, dirnames, _ in os.walk(folder, topdown=False):
+        for d in dirnames:
+            os.rmdir(os.path.join(dirpath, d))
+    (folder / MARKER).unlink(missing_ok=True)
+
+
+class OwnedFolder:
+    """A folder written as it goes (a sweep, a tune, the baselines study) and its marker.
+
+    :meth:`claim` lists files in the marker before they are created, so a crash never
+    leaves a file fatcosim wrote that the marker omits. ``resume=True`` keeps the files
+    of a marked folder of ``kind`` (``tune --resume``); otherwise the folder is emptied
+    (:func:`clear_owned`) and a new marker written.
+
+    Raises
+    ------
+    OutputError
+        From :func:`check_replaceable` (or, with ``resume``, a folder without a valid marker
+        of ``kind``).
+    """
+
+    def __init__(self, folder: str | Path, kind: str, *, resume: bool = False) -> None:
+        self.folder, self.kind = Path(folder), kind
+        if resume:
+            marker = read_marker(self.folder) if self.folder.is_dir() else None
+            if marker is None or marker["kind"] != kind:
+                what = "no marker" if marker is None else f"a {marker['kind']} folder"
+                raise OutputError(f"{self.folder}: not a {kind} folder fatcosim wrote ({what}, {MARKER}); "
+                                  "nothing to resume")
+            self.files = set(marker["files"])
+        else:
+            check_replaceable(self.folder, kind)
+            self.folder.mkdir(parents=True, exist_ok=True)
+            clear_owned(self.folder, kind)
+            self.files = set()
+        write_marker(self.folder, kind, self.files)
+
+    def claim(self, *names: str) -> None:
+        """List ``names`` (relative paths, ``/``-separated) in the marker, rewriting it if any is new."""
+        new = set(names) - self.files
+        if new:
+            _listed_paths(self.folder, sorted(new))
+            self.files |= new
+            write_marker(self.folder, self.kind, self.files)
+
+    def path(self, name: str, *tmp_suffixes: str) -> Path:
+        """Claim ``name`` (and ``name + suffix`` for each temporary name it is written through)
+        and return its path."""
+        self.claim(name, *(name + t for t in tmp_suffixes))
+        return self.folder / name
+
+
+def write_failure(what: str, exc: OSError, kept: str) -> str:
+    """The one line of a write that failed (a full disk, a folder removed under us):
+    ``error: WHAT: writing failed (REASON: FILE); KEPT``."""
+    where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+    return f"error: {what}: writing failed ({exc.strerror or exc}{where}); {kept}"
+
+
+def check_output_root(root: str | Path, names=(), kind: str | None = "run") -> Path:
     """Make ``root`` if needed and check it is a writable folder and that each of ``names``
-    (and its temporary name) is a valid entry in it that may be written: absent, an empty
-    folder, or a folder holding one of ``markers`` (None: any folder). Returns ``root``.
+    (and its temporary name) is a valid entry in it that may be written: one
+    :func:`check_replaceable` allows for ``kind`` (None: only that it is not a file or a
+    link). Returns ``root``.
 
     Raises
     ------
@@ -60,11 +260,9 @@ def check_output_root(root: str | Path, names=(), markers: tuple[str, ...] | Non
                               f"at most {_NAME_MAX - (n - len(name.encode()))} are possible here")
         target = root / name
         if (target.exists() or target.is_symlink()) and (target.is_symlink() or not target.is_dir()):
-            raise OutputError(f"{target}: exists and is not a folder; fatcosim replaces only folders")
-        if (markers is not None and target.is_dir() and any(target.iterdir())
-                and not any((target / m).exists() for m in markers)):
-            raise OutputError(f"{target}: exists and is not a fatcosim run folder (none of "
-                              f"{', '.join(markers)}); not replacing it")
+            raise OutputError(f"{target}: exists and is not a folder; fatcosim replaces only folders it wrote")
+        if kind is not None:
+            check_replaceable(target, kind)
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -150,25 +348,34 @@ class OutputLock:
 
 
 class StagedDir:
-    """A folder ``parent/name`` written under a temporary name and renamed into place.
+    """A folder ``parent/name`` of ``kind`` written under a temporary name and renamed into place.
 
-    Use :attr:`path` while writing; :meth:`commit` renames it to :attr:`final`
-    (replacing whatever was there, whole); :meth:`discard` removes it.
+    Use :attr:`path` while writing; :meth:`commit` writes the marker (every file written,
+    :data:`MARKER`) and renames the folder to :attr:`final`, replacing an earlier one whole
+    only when :func:`check_replaceable` allows it; :meth:`discard` removes it.
     """
 
-    def __init__(self, parent: str | Path, name: str) -> None:
+    def __init__(self, parent: str | Path, name: str, kind: str) -> None:
         self.parent = Path(parent)
+        self.kind = kind
         self.final = self.parent / name
         self.path = self.parent / _part_name(name)
         self.path.mkdir(parents=True)
         self.done = False
 
     def commit(self) -> Path:
-        """Rename into place (an earlier folder of that name is removed) and return the final path."""
+        """Mark, rename into place (an earlier folder of that name is removed) and return the final path.
+
+        Raises
+        ------
+        OutputError
+            The folder in the way is not one fatcosim may replace (it changed since the check
+            before the run); it is left as it is.
+        """
+        write_marker(self.path, self.kind, _walk_files(self.path))
         old = None
         if self.final.exists() or self.final.is_symlink():
-            if self.final.is_symlink() or not self.final.is_dir():  # never replace a file or a link
-                raise OutputError(f"{self.final}: exists and is not a folder; fatcosim replaces only folders")
+            check_replaceable(self.final, self.kind)  # never replace a file, a link or what is not ours
             old = self.parent / _part_name(self.final.name + ".old")
             os.rename(self.final, old)
         os.rename(self.path, self.final)

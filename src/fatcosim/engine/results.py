@@ -13,7 +13,7 @@ import numpy as np
 from .csvout import open_csv, write_rows, write_text
 
 __all__ = ["COLUMNS", "COLUMN_UNITS", "METRIC_UNITS", "RunResult", "compute_metrics", "write_csv", "read_csv",
-           "write_metrics", "write_units", "metric_units", "UNITS_SUFFIX", "save_run", "finish_run", "thin_csv"]
+           "write_metrics", "write_units", "metric_units", "UNITS_SUFFIX", "save_run", "finish_run", "thin_csv", "run_files"]
 
 #: Recorded columns, in file order (time first). Units: s, rad, rad/s, m, m/s, N, N/m, N m.
 #: ``f_e`` is the plant's true force, ``f_m`` the sensor's measured one (the controller's
@@ -212,6 +212,14 @@ def thin_csv(path: str | Path, n_rows: int, max_rows: int = 20000) -> dict[str, 
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
+def run_files() -> tuple[str, ...]:
+    """The names of every file a run folder may hold (result.csv and what :func:`finish_run`
+    writes, with metrics.json's temporary name in this process): what a folder written as it
+    goes claims for a member's folder before writing it."""
+    return ("result.csv", "result.csv" + UNITS_SUFFIX, "scenario.toml", "plant.log", "force.png", "position.png",
+            "metrics.json", f".metrics.json.tmp-{os.getpid()}")
+
+
 def finish_run(folder: str | Path, scenario, metrics: dict, log=(), *,
                columns: dict[str, np.ndarray] | None = None, plots: bool = True) -> None:
     """Complete a run folder whose ``result.csv`` is written: scenario.toml, plant.log, the
@@ -257,14 +265,15 @@ def finish_run(folder: str | Path, scenario, metrics: dict, log=(), *,
 def save_run(result: RunResult, scenario, out_root: str | Path, *, plots: bool = True) -> Path:
     """Write a run's folder ``out_root/<name>/``: result.csv, scenario.toml, plots, metrics.json.
 
-    The folder is written under a temporary name and renamed into place when complete
-    (an earlier folder of that name is replaced whole), whatever the run's outcome, so
+    The folder is written under a temporary name, marked and renamed into place when
+    complete (an earlier folder of that name is replaced whole when fatcosim wrote all of
+    it, see `fatcosim.engine.outdir.check_replaceable`), whatever the run's outcome, so
     a diverged run keeps its samples up to the failure. Returns the folder.
     """
     from .outdir import StagedDir
 
     Path(out_root).mkdir(parents=True, exist_ok=True)
-    staged = StagedDir(out_root, result.name)
+    staged = StagedDir(out_root, result.name, "run")
     try:
         write_csv(staged.path / "result.csv", result.columns, every=scenario.run.output_every)
         finish_run(staged.path, scenario, result.metrics, result.log, columns=result.columns, plots=plots)

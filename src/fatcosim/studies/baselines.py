@@ -484,9 +484,11 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     """Run the study (``blocks``: names of :data:`STUDY` to run, default all) and write OUT/.
 
     Returns 0 when every run came back (diverged runs are results, not failures), 1 when some
-    run failed or the study was interrupted (what finished is written), 2 for bad input.
+    run failed, the study was interrupted (what finished is written) or writing failed (a full
+    disk: one line, no summary.json), 2 for bad input or an ``out`` fatcosim may not replace
+    (it must be absent, empty or a baselines folder it wrote, every file listed in its marker).
     """
-    from ..engine.tasks import Engine, RunSpec
+    from ..engine.tasks import RunSpec
     from ..scenario.schema import ScenarioError, load_scenario
 
     stream = stream or sys.stderr
@@ -509,10 +511,31 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     except (FileNotFoundError, ScenarioError) as exc:
         print(f"error: {exc}", file=stream)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
+    from ..engine.outdir import OutputError, OwnedFolder, write_failure
+    try:  # an earlier study's files go (all listed in its marker; never a file fatcosim did not write)
+        owned = OwnedFolder(out, "baselines")
+    except OutputError as exc:
+        print(f"error: {exc}", file=stream)
+        return 2
+    except OSError as exc:
+        print(f"error: {out}: cannot write the study here: {exc.strerror or exc}", file=stream)
+        return 2
+    # every file the study writes, listed before any is written (a listed file not written is fine)
+    owned.claim("runs.csv", "baselines.md", "summary.json", "summary.json.tmp", "noise_sweep.png",
+                "noise_sweep_quantised.png", "b1_derivative.png", "delay_filter.png")
+    try:
+        return _study(out, directory, chosen, specs, by_label, jobs, scheduler, stream)
+    except OSError as exc:  # a full disk: one line, no summary.json (the folder never looks complete)
+        (out / "summary.json.tmp").unlink(missing_ok=True)
+        print(write_failure(str(out), exc, "no summary.json written"), file=stream)
+        return 1
+
+
+def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler, stream) -> int:
+    """The runs and the files of :func:`run_study` (its folder's files already claimed)."""
+    from ..engine.tasks import Engine
+
     summary_path = out / "summary.json"
-    if summary_path.exists():
-        summary_path.unlink()  # never leave an old "complete" summary beside new runs
     rows: list[dict] = []
     t0 = time.perf_counter()
     interrupted = False

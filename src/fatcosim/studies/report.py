@@ -730,7 +730,7 @@ def _write_run(runs_root: Path, scenario, outcome) -> dict:
     from ..engine.outdir import StagedDir
     from ..engine.results import finish_run, write_csv
 
-    staged = StagedDir(runs_root, scenario.name)
+    staged = StagedDir(runs_root, scenario.name, "run")
     cols = outcome.columns
     has_csv = cols is not None and len(cols["time"]) > 0
     try:
@@ -745,16 +745,12 @@ def _write_run(runs_root: Path, scenario, outcome) -> dict:
 
 
 def _check_report_out(out: Path) -> None:
-    """The report folder is replaced whole: refuse one that holds something else."""
-    from ..engine.outdir import OutputError, check_output_root
+    """The report folder is replaced whole: refuse one fatcosim may not replace
+    (`fatcosim.engine.outdir.check_replaceable`: only a report folder it wrote, every file listed)."""
+    from ..engine.outdir import check_output_root, check_replaceable
 
-    if (out.exists() or out.is_symlink()) and (out.is_symlink() or not out.is_dir()):
-        raise OutputError(f"{out}: exists and is not a folder; choose another --out")
-    if out.exists() and out.is_dir() and any(out.iterdir()) and not (
-            (out / "summary.json").is_file() or (out / "report.md").is_file()):
-        raise OutputError(f"{out}: exists and is not a fatcosim report folder (it would be replaced whole); "
-                          "choose another --out")
-    check_output_root(out.parent if str(out.parent) else Path("."), [out.name], markers=None)
+    check_replaceable(out, "report")
+    check_output_root(out.parent if str(out.parent) else Path("."), [out.name], kind=None)
 
 
 def generate_report(paths=None, out: str | Path = "report", jobs: int | None = None, *,
@@ -768,7 +764,9 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     (default ``$FATCOSIM_SCHEDULER``). Each run's plant runs in a child process of its
     worker: a plant that crashes, hangs or exits costs only its own run, which is
     reported with its status. The report folder is written under a temporary name and
-    replaces ``out`` whole when done; a lock stops a second report into the same ``out``.
+    replaces ``out`` whole when done, only when ``out`` is absent, empty or a report folder
+    fatcosim wrote with every file listed in its marker; a lock stops a second report into
+    the same ``out``.
 
     ``force`` accepts scenarios of more than 10,000,000 steps (``--force``).
     ``fmu`` replaces the default plant FMU for scenarios without ``plant.fmu`` (default:
@@ -780,14 +778,15 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     -------
     int
         0 all runs ran to the end (or stopped where ``expected_diverges = 1``); 1 some run
-        stopped early, crashed, timed out or failed (the report is still written); 2 bad
-        input (one line on ``stream``, nothing run); 3 building the plant FMU failed;
+        stopped early, crashed, timed out or failed (the report is still written), or writing
+        failed (a full disk: one line, nothing of the new report kept); 2 bad input or an
+        output folder fatcosim may not replace (one line on ``stream``, nothing run); 3 building the plant FMU failed;
         130 / 143 stopped by SIGINT / SIGTERM (a report of what finished, marked interrupted).
     """
     import dataclasses
 
     from ..engine.interrupt import StopSignals, Stopped, exit_status
-    from ..engine.outdir import OutputError, OutputLock, StagedDir, remove_stale
+    from ..engine.outdir import OutputError, OutputLock, StagedDir, remove_stale, write_failure
     from ..engine.tasks import Engine, EngineError, RunSpec
 
     stream = stream or sys.stderr
@@ -829,16 +828,25 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
         return EXIT_INPUT
     try:
         remove_stale(out.parent, out.name + ".")  # what a killed report into OUT left
-        staged = StagedDir(out.parent, out.name)
+        staged = None
         try:
+            staged = StagedDir(out.parent, out.name, "report")
             status = _run_report(staged.path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu,
                                  paths, started, t_start, stream, Engine, EngineError, RunSpec,
                                  StopSignals, Stopped, exit_status)
             if status == EXIT_INPUT:
                 return status
             staged.commit()
+        except OutputError as exc:  # the folder in the way changed during the runs
+            print(f"error: {exc}", file=stream)
+            return EXIT_INPUT
+        except OSError as exc:  # a full disk, a folder removed under us: no report that looks complete
+            print(write_failure(str(out), exc, "nothing of this report is kept" + (
+                "; the earlier report there is untouched" if out.is_dir() else "")), file=stream)
+            return EXIT_FAILED
         finally:
-            staged.discard()
+            if staged is not None:
+                staged.discard()
     finally:
         lock.__exit__(None, None, None)
     return status

@@ -26,7 +26,6 @@ import csv
 import itertools
 import json
 import math
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -162,33 +161,30 @@ def metric_row(metrics: dict, names: Sequence[str]) -> list[Any]:
     return out
 
 
-def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+def _replace_with(path: Path, write) -> None:
+    """``write(tmp)`` into ``path``'s temporary name (``.tmp``), then rename it into place; on an
+    error the temporary file is removed (a full disk leaves no half-written file behind)."""
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
-    tmp.replace(path)
+    try:
+        write(tmp)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+    def write(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
+    _replace_with(path, write)
 
 
 def _write_json(path: Path, data: dict) -> None:
     from ..engine.results import _jsonable
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
-    tmp.replace(path)
-
-
-_OUTPUTS = ("sweep.csv", "sweep.partial.csv", "sweep.json", "sweep.png")
-
-
-def _clear(out: Path) -> None:
-    """Remove a previous sweep's outputs, so no stale file survives beside the new ones."""
-    for name in _OUTPUTS:
-        (out / name).unlink(missing_ok=True)
-    for p in out.glob("traces_*.png"):
-        p.unlink()
-    if (out / "runs").is_dir():
-        shutil.rmtree(out / "runs")
+    _replace_with(path, lambda tmp: tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n"))
 
 
 def _numeric(v) -> float | None:
@@ -307,10 +303,10 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     int
         0 every member ran to the end; 1 some member diverged or failed (all rows are
         written); 2 bad input (nothing run); 3 the plant FMU could not be built;
-        130 interrupted (``sweep.partial.csv`` holds the rows done).
+        130 interrupted (``sweep.partial.csv`` holds the rows done). ``out`` must be absent,
+        empty or a sweep folder fatcosim wrote (every file listed in its marker), else 2.
+        Writing that fails (a full disk) is one line and 1, with no sweep.json.
     """
-    from ..engine.tasks import Engine
-
     stream = stream or sys.stderr
     t0 = time.perf_counter()
     try:
@@ -325,13 +321,31 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
         from ..plant.build import ensure_fmu_or_report
         if ensure_fmu_or_report(stream) is None:
             return EXIT_BUILD
+    from ..engine.outdir import OutputError, OwnedFolder, write_failure
     out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        _clear(out)
+    try:  # a previous sweep's files go (all of them listed in its marker); nothing else is touched
+        owned = OwnedFolder(out, "sweep")
+    except OutputError as exc:
+        print(f"error: {exc}", file=stream)
+        return EXIT_INPUT
     except OSError as exc:
         print(f"error: {out}: cannot write the sweep here: {exc.strerror or exc}", file=stream)
         return EXIT_INPUT
+    try:
+        return _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
+                      scheduler, keep_traces, member_plots, command, stream, t0)
+    except OSError as exc:  # a full disk: one line, and no sweep.json (the folder never looks complete)
+        print(write_failure(str(out), exc, "no sweep.json written"), file=stream)
+        return EXIT_FAILED
+
+
+def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
+           scheduler, keep_traces, member_plots, command, stream, t0) -> int:
+    """The runs and the files of :func:`run_sweep`, into the folder ``owned`` (an
+    `fatcosim.engine.outdir.OwnedFolder`: each file is listed in its marker before it is written)."""
+    from ..engine.tasks import Engine
+
+    out = owned.folder
     scen_names = list(dict.fromkeys(s.scenario.name for s in specs))
     by_label = {s.key: (i, s) for i, s in enumerate(specs)}
     keys = list(points[0])
@@ -364,7 +378,7 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
                 rows.append({"index": point_index, "point": points[point_index], "scenario": spec.scenario.name,
                              "status": o.status, **m, "_order": i})
                 if (keep_traces or member_plots) and o.columns is not None:
-                    _save_member(o, spec, out / "runs" / str(point_index), member_plots)
+                    _save_member(o, spec, owned, f"runs/{point_index}", member_plots)
     except KeyboardInterrupt:
         interrupted = True
     rows.sort(key=lambda r: r["_order"])
@@ -377,23 +391,23 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
         return [r["index"], *pv, r["scenario"], r["status"], *metric_row(r, metric_names)]
 
     if interrupted:
-        _write_csv(out / "sweep.partial.csv", header, [cells(r) for r in rows])
+        _write_csv(owned.path("sweep.partial.csv", ".tmp"), header, [cells(r) for r in rows])
         print(f"interrupted: {len(rows)} of {total} run(s) in {out / 'sweep.partial.csv'}; no sweep.json written",
               file=stream)
         return EXIT_INTERRUPTED
-    _write_csv(out / "sweep.csv", header, [cells(r) for r in rows])
+    _write_csv(owned.path("sweep.csv", ".tmp"), header, [cells(r) for r in rows])
     figures = []
     try:
         from .plots import save
-        save(sweep_figure(rows, axes, scen_names, sampled=bool(randoms)), out / "sweep.png")
+        save(sweep_figure(rows, axes, scen_names, sampled=bool(randoms)), owned.path("sweep.png"))
         figures.append("sweep.png")
         if keep_traces or member_plots:
-            figures += _trace_figures(out, rows, axes, scen_names, specs)
+            figures += _trace_figures(owned, rows, axes, scen_names, specs)
     except Exception as exc:  # a figure must not cost the sweep
         print(f"warning: sweep figure left out: {type(exc).__name__}: {exc}", file=stream)
     n_bad = sum(1 for r in rows if r["status"] != "complete")
     wall = time.perf_counter() - t0
-    _write_json(out / "sweep.json", {
+    _write_json(owned.path("sweep.json", ".tmp"), {
         "command": command, "files": [str(f) for f in files], "sets": list(sets), "axes": axes,
         "grids": list(grids), "with": [t for _, t in withs], "random": list(randoms), "samples": samples,
         "seed": seed, "method": method if randoms else None, "points": points, "runs": total,
@@ -403,19 +417,26 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     return EXIT_FAILED if n_bad else EXIT_OK
 
 
-def _save_member(outcome, spec, root: Path, plots: bool) -> None:
-    from ..engine.results import RunResult, save_run
-    result = RunResult(spec.scenario.name, outcome.columns, outcome.metrics, outcome.log)
-    save_run(result, spec.scenario, root, plots=plots)
+def _save_member(outcome, spec, owned, root: str, plots: bool) -> None:
+    """A member's folder ``root/<name>/`` in the sweep folder, each file claimed in its marker first
+    (the sweep folder is complete only with sweep.json, so the member folder is not staged)."""
+    from ..engine.results import finish_run, run_files, write_csv
+    rel = f"{root}/{spec.scenario.name}"
+    owned.claim(*(f"{rel}/{f}" for f in run_files()))
+    folder = owned.folder / rel
+    folder.mkdir(parents=True, exist_ok=True)
+    write_csv(folder / "result.csv", outcome.columns, every=spec.scenario.run.output_every)
+    finish_run(folder, spec.scenario, outcome.metrics, outcome.log, columns=outcome.columns, plots=plots)
 
 
-def _trace_figures(out: Path, rows, axes, scen_names, specs) -> list[str]:
+def _trace_figures(owned, rows, axes, scen_names, specs) -> list[str]:
     """With kept traces and one axis: e_f of every point per scenario (like the paper's Fig. 4)."""
     if len(axes) != 1:
         return []
     from ..engine.results import read_csv
     from .plots import overlay_figure, save
 
+    out = owned.folder
     key = axes[0][0]
     t_eval = {s.scenario.name: s.scenario.run.t_eval for s in specs}
     names = []
@@ -432,6 +453,6 @@ def _trace_figures(out: Path, rows, axes, scen_names, specs) -> list[str]:
         if runs:
             fig = overlay_figure(runs, signal="e_f", t_eval=t_eval[name], title=f"{name}: e_f over the sweep of {key}")
             fname = f"traces_{name}.png"
-            save(fig, out / fname)
+            save(fig, owned.path(fname))
             names.append(fname)
     return names

@@ -334,17 +334,19 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         from ..plant.build import ensure_fmu_or_report
         if ensure_fmu_or_report(stream) is None:
             return EXIT_BUILD
+    from ..engine.outdir import OutputError, OwnedFolder, write_failure
     out = Path(out)
     obj, w = cfg["objective"], cfg["ey_weight"]
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        if state is None:  # a fresh tune replaces a previous one's files whole
-            for p in ("tune.json", "best.toml", "convergence.png", "history.csv", CHECKPOINT):
-                (out / p).unlink(missing_ok=True)
-            for p in out.glob("*_force.png"):
-                p.unlink()
-        else:
+    try:  # a fresh tune replaces a previous tune's files (all listed in its marker); nothing else
+        owned = OwnedFolder(out, "tune", resume=state is not None)
+        # every file a tune writes, listed before any is written (a listed file not written is fine)
+        owned.claim(*(n + t for n in (CHECKPOINT, "history.csv", "best.toml", "tune.json") for t in ("", ".tmp")),
+                    "convergence.png", *(f"{n}_force.png" for n in names))
+        if state is not None:
             (out / "tune.json").unlink(missing_ok=True)
+    except OutputError as exc:
+        print(f"error: {exc}", file=stream)
+        return EXIT_INPUT
     except OSError as exc:
         print(f"error: {out}: cannot write the tune here: {exc.strerror or exc}", file=stream)
         return EXIT_INPUT
@@ -411,7 +413,16 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         print(f"interrupted: the checkpoint of the last finished batch is in {out / CHECKPOINT}; "
               f"carry on with: fatcosim tune --resume {out}", file=stream)
         return EXIT_INTERRUPTED
-    return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream)
+    except OSError as exc:  # a full disk: one line; the last checkpoint written whole stays
+        print(write_failure(str(out), exc, f"no tune.json written; resume with: fatcosim tune --resume {out}"),
+              file=stream)
+        return EXIT_FAILED
+    try:
+        return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream)
+    except OSError as exc:
+        print(write_failure(str(out), exc, f"no tune.json written; resume with: fatcosim tune --resume {out}"),
+              file=stream)
+        return EXIT_FAILED
 
 
 def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream) -> int:
