@@ -181,9 +181,10 @@ def test_interrupted_study_keeps_what_finished_and_says_incomplete(tmp_path, pla
             yield outcome
 
     monkeypatch.setattr(tasks.Engine, "run_many", three_then_ctrl_c)
+    from fatcosim.engine.outdir import OwnedFolder
     out = tmp_path / "study"
-    (out).mkdir()
-    (out / "summary.json").write_text('{"complete": true}')  # an old, complete summary
+    # an old, complete summary of an earlier study (a folder fatcosim wrote: it may be replaced)
+    OwnedFolder(out, "baselines").path("summary.json").write_text('{"complete": true}')
     assert bl.run_study(BASE, out, blocks=["bias"]) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False and summary["runs"] == 3 and summary["planned"] == 8

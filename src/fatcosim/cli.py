@@ -511,8 +511,9 @@ def build_parser() -> argparse.ArgumentParser:
                "  fatcosim baselines --only delay filter --out /tmp/d\n"
                "  fatcosim baselines --only noise --seeds 3 --out /tmp/n\n"
                "  fatcosim run scenarios/baselines/4.1_ke40k__adaptive_pid.toml --set sensor.noise=0.1\n\n"
-               "exit status: 0 every run came back (diverged runs are results); 1 some run failed or the "
-               "study was interrupted (what finished is written); 2 bad input.\n"
+               "exit status: 0 every run came back (diverged runs are results); 1 some run failed, the "
+               "study was interrupted (what finished is written) or writing failed (a full disk); 2 bad input "
+               "or an OUT fatcosim did not write (docs/execution.md).\n"
                "docs: docs/baselines.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     bl.add_argument("directory", nargs="?", type=Path, default=Path("scenarios/baselines"), metavar="DIR",
@@ -543,7 +544,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "--random controller.adaptation.Q1=1:100:log --samples 40 --seed 1\n"
                                "  # the paper's Fig. 4 (k'_e; the Q's scale with it): docs/tuning.md\n\n"
                                "exit status: 0 every run complete; 1 some run diverged or failed (all rows "
-                               "written); 2 bad input; 3 the FMU build failed; 130 interrupted "
+                               "written) or writing failed (a full disk; no sweep.json); 2 bad input or a DIR "
+                               "fatcosim did not write (docs/execution.md); 3 the FMU build failed; 130 interrupted "
                                "(DIR/sweep.partial.csv holds the runs done).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sw.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
@@ -585,7 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
                                "--objective mean_rms_ef --out t2\n"
                                "  fatcosim tune --resume t2          # after Ctrl-C or a crash\n"
                                "  fatcosim run scenarios/paper/4.1_ke10k.toml --params t1/best.toml\n\n"
-                               "exit status: 0 done; 1 the best point still has a failed member; 2 bad input; "
+                               "exit status: 0 done; 1 the best point still has a failed member, or writing failed "
+                               "(a full disk; resume later); 2 bad input or a DIR fatcosim did not write "
+                               "(docs/execution.md); "
                                "3 the FMU build failed; 130 interrupted (resume with --resume DIR).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     tu.add_argument("scenario", nargs="*", metavar="SCENARIO.toml", help="scenario file(s) scored together")

@@ -108,8 +108,11 @@ def write_marker(folder: str | Path, kind: str, files) -> None:
 def _walk_files(folder: Path) -> list[str]:
     """Every entry of ``folder`` that is not a folder (files, links, devices), as relative paths,
     without following links; the marker and its temporary file left out."""
+    def fail(exc: OSError):  # a subfolder that cannot be read is never taken for an empty one
+        raise exc
+
     out = []
-    for dirpath, dirnames, filenames in os.walk(folder, followlinks=False):
+    for dirpath, dirnames, filenames in os.walk(folder, onerror=fail, followlinks=False):
         rel = Path(dirpath).relative_to(folder)
         for d in list(dirnames):
             if os.path.islink(os.path.join(dirpath, d)):  # a link to a folder counts as a file
@@ -151,6 +154,13 @@ def check_replaceable(folder: str | Path, kind: str) -> dict | None:
         marker, a marker of another kind, or files the marker does not list.
     """
     folder = Path(folder)
+    try:
+        return _check_replaceable(folder, kind)
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot read what is in it ({exc.strerror or exc}); not replacing it") from None
+
+
+def _check_replaceable(folder: Path, kind: str) -> dict | None:
     if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
         raise OutputError(f"{folder}: exists and is not a folder; fatcosim replaces only folders it wrote")
     if not folder.exists() or not any(folder.iterdir()):
@@ -181,6 +191,7 @@ def clear_owned(folder: str | Path, kind: str) -> None:
     for dirpath, dirnames, _ in os.walk(folder, topdown=False):
         for d in dirnames:
             os.rmdir(os.path.join(dirpath, d))
+    (folder / (MARKER + ".tmp")).unlink(missing_ok=True)
     (folder / MARKER).unlink(missing_ok=True)
 
 

@@ -520,10 +520,10 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     except OSError as exc:
         print(f"error: {out}: cannot write the study here: {exc.strerror or exc}", file=stream)
         return 2
-    # every file the study writes, listed before any is written (a listed file not written is fine)
-    owned.claim("runs.csv", "baselines.md", "summary.json", "summary.json.tmp", "noise_sweep.png",
-                "noise_sweep_quantised.png", "b1_derivative.png", "delay_filter.png")
     try:
+        # every file the study writes, listed before any is written (a listed file not written is fine)
+        owned.claim("runs.csv", "baselines.md", "summary.json", "summary.json.tmp", "noise_sweep.png",
+                    "noise_sweep_quantised.png", "b1_derivative.png", "delay_filter.png")
         return _study(out, directory, chosen, specs, by_label, jobs, scheduler, stream)
     except OSError as exc:  # a full disk: one line, no summary.json (the folder never looks complete)
         (out / "summary.json.tmp").unlink(missing_ok=True)

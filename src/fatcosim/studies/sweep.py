@@ -16,8 +16,10 @@ on the engine (:mod:`fatcosim.engine.tasks`). Output, in ``DIR``:
 - ``runs/<point>/<scenario>/`` only with ``--keep-traces`` (result.csv, metrics.json)
   or ``--member-plots`` (also force.png, position.png).
 
-A crash or Ctrl-C leaves ``sweep.partial.csv`` and no ``sweep.json``: never a folder
-that looks complete. See ``docs/tuning.md``.
+Each file is listed in ``DIR/.fatcosim-owner.json`` before it is written; a new sweep
+empties only a sweep folder fatcosim wrote (`fatcosim.engine.outdir.OwnedFolder`). A crash
+or Ctrl-C leaves ``sweep.partial.csv`` and no ``sweep.json``, a full disk no ``sweep.json``:
+never a folder that looks complete. See ``docs/tuning.md``.
 """
 
 from __future__ import annotations

@@ -20,7 +20,9 @@ contact in the window) makes the candidate score the penalty
 so 1000 N to 2000 N: worse than any real force error, and still ranking a run
 that failed late above one that failed early.
 
-Files in ``DIR``: ``checkpoint.pkl`` and ``history.csv`` after every batch
+Files in ``DIR`` (each listed in its ``.fatcosim-owner.json`` before it is written; a
+fresh tune empties only a tune folder fatcosim wrote, see
+`fatcosim.engine.outdir.OwnedFolder`): ``checkpoint.pkl`` and ``history.csv`` after every batch
 (atomically replaced); when the budget is spent ``best.toml``, ``convergence.png``,
 ``<scenario>_force.png`` (before/after) and, last, ``tune.json``. ``--resume DIR``
 carries on from the checkpoint: the optimiser's state and numpy's random state
