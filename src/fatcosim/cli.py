@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 import time
 from pathlib import Path
@@ -12,12 +13,17 @@ from . import __version__
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
+#: Errors of a write that no command input could avoid (a full disk or quota, a too large file).
+_WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 _EPILOG = """\
 exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out or failed
-(results up to then are kept); 2 bad input (scenario file, --set, FMU, output folder or
-a second writer on it); 3 the FMU build failed; 130 / 143 stopped by SIGINT / SIGTERM
-(partial results saved and marked interrupted).
+(results up to then are kept), or writing the results failed (a full disk: one line,
+nothing half-written kept); 2 bad input (scenario file, --set, FMU, an output folder
+fatcosim did not write, or a second writer on it); 3 the FMU build failed; 130 / 143
+stopped by SIGINT / SIGTERM (partial results saved and marked interrupted).
+output folders: fatcosim replaces only a folder it wrote (its .fatcosim-owner.json marker
+lists every file in it); any other folder in the way is refused, naming its files.
 docs: README.md, docs/scenarios.md (scenario format), docs/plant.md (the plant FMU)."""
 
 
@@ -273,7 +279,9 @@ def _override_options(p, set_help: str | None = "override for every run (as in `
 
 def _force_option(p) -> None:
     p.add_argument("--force", action="store_true",
-                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall time)")
+                   help="run scenarios with more than 10,000,000 steps (refused by default: hours of wall "
+                        "time); it has no other meaning: no flag lets fatcosim replace an output folder it did "
+                        "not write (docs/execution.md)")
 
 
 def _cmd_sweep(args) -> int:
@@ -503,8 +511,9 @@ def build_parser() -> argparse.ArgumentParser:
                "  fatcosim baselines --only delay filter --out /tmp/d\n"
                "  fatcosim baselines --only noise --seeds 3 --out /tmp/n\n"
                "  fatcosim run scenarios/baselines/4.1_ke40k__adaptive_pid.toml --set sensor.noise=0.1\n\n"
-               "exit status: 0 every run came back (diverged runs are results); 1 some run failed or the "
-               "study was interrupted (what finished is written); 2 bad input.\n"
+               "exit status: 0 every run came back (diverged runs are results); 1 some run failed, the "
+               "study was interrupted (what finished is written) or writing failed (a full disk); 2 bad input "
+               "or an OUT fatcosim did not write (docs/execution.md).\n"
                "docs: docs/baselines.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     bl.add_argument("directory", nargs="?", type=Path, default=Path("scenarios/baselines"), metavar="DIR",
@@ -535,7 +544,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "--random controller.adaptation.Q1=1:100:log --samples 40 --seed 1\n"
                                "  # the paper's Fig. 4 (k'_e; the Q's scale with it): docs/tuning.md\n\n"
                                "exit status: 0 every run complete; 1 some run diverged or failed (all rows "
-                               "written); 2 bad input; 3 the FMU build failed; 130 interrupted "
+                               "written) or writing failed (a full disk; no sweep.json); 2 bad input or a DIR "
+                               "fatcosim did not write (docs/execution.md); 3 the FMU build failed; 130 interrupted "
                                "(DIR/sweep.partial.csv holds the runs done).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sw.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
@@ -577,7 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
                                "--objective mean_rms_ef --out t2\n"
                                "  fatcosim tune --resume t2          # after Ctrl-C or a crash\n"
                                "  fatcosim run scenarios/paper/4.1_ke10k.toml --params t1/best.toml\n\n"
-                               "exit status: 0 done; 1 the best point still has a failed member; 2 bad input; "
+                               "exit status: 0 done; 1 the best point still has a failed member, or writing failed "
+                               "(a full disk; resume later); 2 bad input or a DIR fatcosim did not write "
+                               "(docs/execution.md); "
                                "3 the FMU build failed; 130 interrupted (resume with --resume DIR).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     tu.add_argument("scenario", nargs="*", metavar="SCENARIO.toml", help="scenario file(s) scored together")
@@ -621,6 +633,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a Ctrl-C before the runs' own handling is in place
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a full disk where a command did not catch it itself: one line, no traceback
+        if exc.errno not in _WRITE_ERRNOS:
+            raise
+        from .engine.outdir import write_failure
+        print(write_failure(f"fatcosim {args.command}", exc, "what was being written is incomplete"),
+              file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":  # pragma: no cover
