@@ -152,7 +152,10 @@ def test_stub_explains_what_is_wrong(py_plants):
     assert "the FMU's 'q1' is an Integer output, not a Real output" in by["q1"].notes
     assert "the FMU's 'f_e' is a Real parameter, not a Real output" in by["f_e"].notes
     assert ins.environment == "none"
-    assert "Leave [environment] out" in ins.draft()
+    # nothing of the contract fits, so no word on a wall of its own (issue 23: BouncingBall was told
+    # it "brings its own wall"); the verdict gives the reasons instead
+    assert "Leave [environment] out" not in ins.draft()
+    assert ins.verdict.text.startswith("not a finger plant: no Real input fits tau1, tau2")
 
 
 def test_scenario_check_without_running(py_plants):
@@ -214,3 +217,109 @@ def test_probe_failure_is_reported_not_raised(py_plants, tmp_path):
     ins = inspect_fmu(broken, probe=True)
     assert ins.probe.error and ins.probe.angles == "unknown"
     assert any(line.startswith("Probe (initialised in a child process): failed:") for line in ins.lines())
+
+
+# --------------------------------------------------------------------------- the verdict (issue 23, item 3)
+# FMUs that are not fingers, written here as bare model descriptions (inspect reads nothing else
+# without --probe): the shapes of the Reference FMUs BouncingBall (outputs h, v, no inputs),
+# StateSpace (array input u and output y) and Clocks (Scheduled Execution with an input clock).
+
+_FMI3 = ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="3.0" '
+         'modelName="{name}" instantiationToken="{{00000000-0000-0000-0000-000000000000}}">\n{body}\n'
+         '</fmiModelDescription>\n')
+_BOUNCING = """<ModelExchange modelIdentifier="BouncingBall"/><CoSimulation modelIdentifier="BouncingBall"/>
+<ModelVariables>
+ <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+ <Float64 name="h" valueReference="1" causality="output" variability="continuous" initial="exact" start="1"/>
+ <Float64 name="der(h)" valueReference="2" causality="local" variability="continuous" derivative="1"/>
+ <Float64 name="v" valueReference="3" causality="output" variability="continuous" initial="exact" start="0"/>
+ <Float64 name="der(v)" valueReference="4" causality="local" variability="continuous" derivative="3"/>
+ <Float64 name="g" valueReference="5" causality="parameter" variability="fixed" start="-9.81"/>
+</ModelVariables>
+<ModelStructure><Output valueReference="1"/><Output valueReference="3"/>
+ <ContinuousStateDerivative valueReference="2"/><ContinuousStateDerivative valueReference="4"/>
+ <InitialUnknown valueReference="2"/><InitialUnknown valueReference="4"/></ModelStructure>"""
+_STATESPACE = """<CoSimulation modelIdentifier="StateSpace"/>
+<ModelVariables>
+ <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+ <UInt64 name="m" valueReference="1" causality="structuralParameter" variability="fixed" start="3"/>
+ <Float64 name="u" valueReference="9" causality="input" start="1 2 3"><Dimension valueReference="1"/></Float64>
+ <Float64 name="y" valueReference="10" causality="output"><Dimension valueReference="1"/></Float64>
+</ModelVariables>
+<ModelStructure><Output valueReference="10"/></ModelStructure>"""
+_CLOCKS = """<ScheduledExecution modelIdentifier="Clocks"/>
+<ModelVariables>
+ <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+ <Clock name="inClock1" valueReference="1001" causality="input" intervalVariability="countdown"/>
+ <Int32 name="ticks" valueReference="2001" causality="output" variability="discrete" clocks="1001"/>
+</ModelVariables>
+<ModelStructure><Output valueReference="2001"/></ModelStructure>"""
+
+
+def _bare_fmu(path: Path, name: str, body: str) -> Path:
+    import zipfile
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("modelDescription.xml", _FMI3.format(name=name, body=body))
+    return path
+
+
+def test_verdict_of_our_fmu_is_usable(plant_fmu, capsys):
+    ins = inspect_fmu(plant_fmu)
+    assert ins.verdict.kind == "usable" and ins.verdict.exit_status == 0
+    assert main(["inspect", str(plant_fmu)]) == 0
+    assert capsys.readouterr().out.rstrip().splitlines()[-1] == f"Verdict: {ins.verdict.text}"
+
+
+def test_verdict_bouncing_ball_is_not_a_finger(tmp_path, capsys):
+    fmu = _bare_fmu(tmp_path / "BouncingBall.fmu", "BouncingBall", _BOUNCING)
+    ins = inspect_fmu(fmu)
+    assert ins.verdict.kind == "not a finger plant"
+    assert ins.verdict.text == ("not a finger plant: no Real input fits tau1, tau2; no Real output fits "
+                                "q1, q2, dq1, dq2, x, y, vx, vy, f_e")
+    out = "\n".join(ins.lines())
+    assert "brings its own wall" not in out and "brings its own wall" not in ins.draft()
+    assert main(["inspect", str(fmu)]) == 1
+    assert capsys.readouterr().out.rstrip().splitlines()[-1].startswith("Verdict: not a finger plant: ")
+
+
+def test_arrays_are_flagged_not_mapped(tmp_path):
+    """StateSpace's array output ``y`` has a contract variable's name: it is flagged, and the
+    contract's y is left unmapped (a run refuses an array)."""
+    ins = inspect_fmu(_bare_fmu(tmp_path / "StateSpace.fmu", "StateSpace", _STATESPACE))
+    by = {p.contract.name: p for p in ins.proposals}
+    assert by["y"].fmu_name is None
+    assert "the FMU's 'y' is an array; a contract variable is a scalar" in by["y"].notes
+    assert [n for n, _ in ins.unmappable] == ["u", "y"]
+    assert "same name, no entry needed: y" not in ins.draft()
+    assert ins.verdict.exit_status == 1
+
+
+def test_clocks_fmu_gives_its_reasons(tmp_path, capsys):
+    fmu = _bare_fmu(tmp_path / "Clocks.fmu", "Clocks", _CLOCKS)
+    assert main(["inspect", str(fmu)]) == 1
+    out = capsys.readouterr().out
+    assert "  inClock1: a clock" in out
+    last = out.rstrip().splitlines()[-1]
+    assert last.startswith("Verdict: not a finger plant: no co-simulation interface (it offers "
+                           "Scheduled Execution)")
+
+
+def test_verdict_needs_a_mapping_names_what_to_write(py_plants, capsys):
+    """The PythonFMU finger has other names: a complete mapping is found (exit 0), and the verdict
+    names the entries and what to check, as the draft does."""
+    ins = inspect_fmu(py_plants["finger"])
+    assert ins.verdict.kind == "needs mapping" and ins.verdict.exit_status == 0
+    entries = [p for p in ins.proposals if p.needs_entry]
+    assert entries and all(f"{p.contract.name} = {p.fmu_name}" in ins.verdict.text for p in entries[:6])
+    marked = [p.contract.name for p in ins.proposals if p.uncertain and p.fmu_name]
+    assert ("CHECK" in ins.verdict.text) == bool(marked)
+    assert main(["inspect", str(py_plants["finger"]), "--draft"]) == 0
+    captured = capsys.readouterr()
+    tomllib.loads(captured.out)  # stdout stays the TOML alone
+    assert captured.err.strip() == f"verdict: {ins.verdict.text}"
+
+
+def test_verdict_with_a_refused_scenario_mapping(py_plants):
+    ins = inspect_fmu(py_plants["finger"], setup_of(load_scenario(KE40K)))
+    assert ins.check and ins.verdict.kind == "mapping refused" and ins.verdict.exit_status == 1
+    assert f"{len(ins.check)} problem(s)" in ins.verdict.text

@@ -209,8 +209,12 @@ def _cmd_inspect(args) -> int:
     except PlantError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    print(ins.draft() if args.draft else "\n".join(ins.lines()), end="" if args.draft else "\n")
-    return EXIT_FAILED if ins.check else EXIT_OK
+    if args.draft:  # the TOML alone on stdout, to redirect into a file; the verdict beside it
+        print(ins.draft(), end="")
+        print(f"verdict: {ins.verdict.text}", file=sys.stderr)
+    else:
+        print("\n".join(ins.lines()))
+    return ins.verdict.exit_status
 
 
 class _BadInput(Exception):
@@ -401,15 +405,20 @@ def build_parser() -> argparse.ArgumentParser:
                                    "what is uncertain marked CHECK (a guessed name, the sign of f_e, degrees); "
                                    "then a draft of [plant.variables] and [plant.parameter_names] to paste into "
                                    "a scenario file. With --scenario, also check that scenario's mapping as a "
-                                   "run would on load, without running. Nothing of the FMU's code runs unless "
-                                   "--probe is given.",
+                                   "run would on load, without running. The last line is the verdict: usable "
+                                   "as a finger plant with this mapping, needs a mapping (what to write and "
+                                   "what to check), or not a finger plant (the reasons). Inputs and outputs a "
+                                   "run cannot map (arrays, clocks) are flagged, never mapped. Nothing of the "
+                                   "FMU's code runs unless --probe is given.",
                        epilog="examples:\n"
                               "  fatcosim inspect fmus/FingerPlantPy.fmu\n"
                               "  fatcosim inspect fmus/FingerPlantPy.fmu --probe --draft > mapping.toml\n"
                               "  fatcosim inspect --scenario scenarios/examples/4.1_ke40k_pythonfmu.toml\n\n"
-                              "exit status: 0 done (and the scenario's mapping passes); 1 the scenario's "
-                              "mapping would be refused (every problem listed); 2 bad input (no such FMU, "
-                              "not an FMU, FMI 1.0, bad scenario file).\ndocs: docs/plant-interface.md.",
+                              "exit status: 0 a complete mapping was found (usable, or needs the mapping the "
+                              "verdict names; with --scenario: that mapping passes); 1 the FMU cannot serve\n"
+                              "as a finger plant, or the scenario's mapping would be refused (every problem "
+                              "listed); 2 bad input (no such FMU,\nnot an FMU, FMI 1.0, bad scenario file).\n"
+                              "docs: docs/plant-interface.md.",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     i.add_argument("fmu", nargs="?", type=Path, default=None, metavar="FMU",
                    help="the plant FMU (default with --scenario: the scenario's plant.fmu)")

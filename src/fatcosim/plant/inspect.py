@@ -27,7 +27,7 @@ from .fmu import (CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, FMUPlant, Pl
                   _CONTRACT_SI, _SI, read_plant_description)
 
 __all__ = ["inspect_fmu", "propose_mapping", "check_setup", "Inspection", "Proposal", "VariableRow", "PlantSetup", "Probe",
-           "DEG", "KINEMATICS_TOL"]
+           "Verdict", "DEG", "KINEMATICS_TOL"]
 
 #: The factor from degrees to radians (and deg/s to rad/s).
 DEG = math.pi / 180.0
@@ -209,6 +209,9 @@ class Inspection:
     check: list[str] | None = None  # with a PlantSetup: the problems; [] when it passes
     check_notes: list[str] = field(default_factory=list)
     setup_label: str | None = None
+    #: Inputs and outputs that a run cannot map (arrays, clocks), as (name, why).
+    unmappable: list[tuple[str, str]] = field(default_factory=list)
+    verdict: "Verdict | None" = None
 
     def draft(self) -> str:
         """The proposed scenario tables, as TOML text."""
@@ -222,7 +225,7 @@ class Inspection:
         if self.parameter_names:
             lines += ["", "[plant.parameter_names]    # CHECK: guessed from the names"]
             lines += [f"{k} = {_quote(v)}" for k, v in self.parameter_names.items()]
-        if self.environment == "none":
+        if self.environment == "none" and not self._missing():
             lines += ["", "# The FMU has no environment parameters: it brings its own wall. Leave "
                       "[environment] out", "# (the plant's x_e/k_e outputs, if mapped, show the "
                       "wall in the plots)."]
@@ -250,7 +253,12 @@ class Inspection:
         notes = [(p.contract.name, n) for p in self.proposals for n in p.notes]
         if notes:
             out += [""] + [f"  {name}: {n}" for name, n in notes]
-        out += ["", f"Environment: {_ENV_TEXT[self.environment]}"]
+        if self.unmappable:
+            out += ["", "Not mappable (a run refuses these as contract variables):"]
+            out += [f"  {name}: {why}" for name, why in self.unmappable]
+        env = self.environment
+        out += ["", "Environment: " + (_ENV_TEXT[env] if env != "none" or not self._missing()
+                                       else "the FMU has no environment parameters")]
         if self.environment_found and self.environment in ("some", "renamed"):
             out.append(f"  found: {', '.join(self.environment_found)}")
         if self.probe is not None:
@@ -266,7 +274,13 @@ class Inspection:
             else:
                 out.append("  OK: the mapping meets the plant contract")
             out += [f"  note: {n}" for n in self.check_notes]
+        if self.verdict is not None:
+            out += ["", f"Verdict: {self.verdict.text}"]
         return out
+
+    def _missing(self) -> list[str]:
+        """The required contract variables that nothing in the FMU fits."""
+        return [p.contract.name for p in self.proposals if p.fmu_name is None and p.contract.required]
 
     def _probe_lines(self) -> list[str]:
         pr = self.probe
@@ -286,6 +300,81 @@ class Inspection:
                 "unknown": "no angles and tip found to compare"}[pr.angles]
         out.append(f"  {text}" + (f" (tip mismatch {errs})" if errs else ""))
         return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What `fatcosim inspect` concludes, in one line.
+
+    ``kind`` is ``"usable"`` (a complete mapping that needs no entry, or the scenario's mapping
+    passes the load-time check), ``"needs mapping"`` (a complete mapping was found; ``text``
+    says what to write and what to check), ``"not a finger plant"`` (the FMU cannot serve:
+    ``text`` gives the reasons) or ``"mapping refused"`` (the scenario's mapping fails the
+    load-time check). :attr:`exit_status` is the command's: 0 when a complete mapping is found,
+    1 when the FMU or the mapping cannot serve.
+    """
+
+    kind: str
+    text: str
+
+    @property
+    def exit_status(self) -> int:
+        """0 for ``usable`` and ``needs mapping``, 1 otherwise."""
+        return 0 if self.kind in ("usable", "needs mapping") else 1
+
+
+def _names(items: list[str], most: int = 6) -> str:
+    return ", ".join(items[:most]) + (f" and {len(items) - most} more" if len(items) > most else "")
+
+
+def _interface_problem(md, version: int) -> str | None:
+    """Why no interface of the FMU can be driven (None when one can): fatcosim runs FMI 2.0 and
+    3.0 co-simulation and FMI 2.0 Model Exchange."""
+    if md.coSimulation is not None or (version == 2 and md.modelExchange is not None):
+        return None
+    offers = [name for name, attr in (("Model Exchange", "modelExchange"),
+                                      ("Scheduled Execution", "scheduledExecution"))
+              if getattr(md, attr, None) is not None]
+    return (f"no co-simulation interface (it offers {' and '.join(offers) or 'none'}); fatcosim runs "
+            "FMI 2.0/3.0 co-simulation and FMI 2.0 Model Exchange FMUs")
+
+
+def _verdict(ins: "Inspection", md, version: int) -> Verdict:
+    reasons = []
+    iface = _interface_problem(md, version)
+    if iface is not None and ins.check is None:  # with a scenario the check reports the interface
+        reasons.append(iface)
+    missing = ins._missing()
+    by = {p.contract.name: p for p in ins.proposals}
+    for causality, word in (("input", "input"), ("output", "output")):
+        gone = [n for n in missing if by[n].contract.causality == causality]
+        if gone:
+            reasons.append(f"no Real {word} fits {_names(gone, 12)}")
+    if reasons:
+        return Verdict("not a finger plant", "not a finger plant: " + "; ".join(reasons))
+    if ins.check is not None:
+        if ins.check:
+            return Verdict("mapping refused", f"{ins.setup_label}'s mapping is refused: "
+                                               f"{len(ins.check)} problem(s), listed above")
+        return Verdict("usable", f"usable as a finger plant with {ins.setup_label}'s mapping")
+    entries = [f"{p.contract.name} = {p.fmu_name}" + ("" if (p.factor, p.offset) == (1.0, 0.0)
+                                                     else f" (factor {p.factor:.6g})")
+               for p in ins.proposals if p.needs_entry]
+    checks = [f"{p.contract.name}: {', '.join(p.uncertain)}" for p in ins.proposals
+              if p.fmu_name is not None and p.uncertain]
+    todo = []
+    if entries:
+        todo.append(f"[plant.variables] {_names(entries)}")
+    if ins.parameter_names or ins.environment in ("renamed", "some"):
+        todo.append("[plant.parameter_names] " + (_names([f"{k} = {v}" for k, v in ins.parameter_names.items()])
+                                                  or "for the environment parameters"))
+    if not todo and not checks:
+        return Verdict("usable", "usable as a finger plant with this mapping (every contract variable "
+                                 "by its own name, no [plant.variables] needed)")
+    text = "needs a mapping: " + ("; ".join(todo) if todo else "none to write")
+    if checks:
+        text += f"; CHECK {_names(checks)}"
+    return Verdict("needs mapping", text + " (`fatcosim inspect FMU --draft` writes it)")
 
 
 _ENV_TEXT = {
@@ -368,7 +457,7 @@ def _propose(md, version: int) -> list[Proposal]:
     # 1. the contract's own names
     for c in CONTRACT:
         v = by_name.get(c.name)
-        if v is not None and v.type in reals and v.causality == c.causality:
+        if v is not None and v.type in reals and v.causality == c.causality and not getattr(v, "dimensions", None):
             proposals[c.name] = Proposal(c, v.name, how="same name")
             taken.add(v.name)
     # 2. the rest from the names: every (contract, variable, rank) match, best rank first
@@ -395,7 +484,9 @@ def _propose(md, version: int) -> list[Proposal]:
         p = proposals[c.name]
         if p.fmu_name is None:
             same = by_name.get(c.name)
-            if same is not None:
+            if same is not None and getattr(same, "dimensions", None):
+                p.notes.append(f"the FMU's {c.name!r} is an array; a contract variable is a scalar")
+            elif same is not None:
                 p.notes.append(f"the FMU's {c.name!r} is {_describe(same)}, not a {_real_types(version)[0]} "
                                f"{c.causality}")
             left = [v.name for v in usable if v.causality == c.causality and v.name not in taken]
@@ -514,6 +605,7 @@ def inspect_fmu(path, setup: PlantSetup | None = None, *, probe: bool = False,
                      variables=[_row(v) for v in md.modelVariables], proposals=_propose(md, version),
                      parameter_names={}, environment="none", environment_found=[])
     ins.parameter_names, ins.environment, ins.environment_found = _propose_parameters(md)
+    ins.unmappable = _unmappable(md)
     if probe:
         kin = setup.kinematics if setup is not None else None
         ins.probe = _probe(path, md, ins, kin, probe_timeout)
@@ -521,7 +613,21 @@ def inspect_fmu(path, setup: PlantSetup | None = None, *, probe: bool = False,
     if setup is not None:
         ins.setup_label = setup.label
         ins.check, ins.check_notes = check_setup(path, setup)
+    ins.verdict = _verdict(ins, md, version)
     return ins
+
+
+def _unmappable(md) -> list[tuple[str, str]]:
+    """The inputs and outputs no contract variable can be mapped to: arrays and clocks."""
+    out = []
+    for v in md.modelVariables:
+        if v.causality not in ("input", "output"):
+            continue
+        if v.type == "Clock":
+            out.append((v.name, "a clock (fatcosim samples on its own time grid)"))
+        elif getattr(v, "dimensions", None):
+            out.append((v.name, f"an array {v.type} {v.causality} (contract variables are scalars)"))
+    return out
 
 
 def check_setup(path, setup: PlantSetup) -> tuple[list[str], list[str]]:
