@@ -106,8 +106,49 @@ def test_progress_eta_before_the_first_step_is_not_nan():
     p(0, 600)
     assert "nan" not in buf.getvalue() and "time left unknown" in buf.getvalue()
     assert p.eta(0, 600) == "time left unknown" and p.eta(600, 600) == "done"
-    p.t0 -= 2.0  # 2 s for 150 of 600 steps -> 6 s left
+    t_first, _ = p._origin
+    p._origin = (t_first - 2.0, 0)  # 2 s for 150 of 600 steps -> 6 s left
     assert p.eta(150, 600) == "~  6.0 s left"
+
+
+def test_progress_eta_leaves_the_start_up_out():
+    """Issue 23: a 0.75 s run printed "~6.1 s left" because the start-up counted as running. The
+    rate is taken from the first report on: 5 s of start-up before it, then 1 s for 100 steps."""
+    import io
+    from fatcosim.cli import ProgressPrinter
+
+    p = ProgressPrinter("x", stream=io.StringIO())
+    p.t0 -= 5.0  # constructed 5 s before the first step report
+    p(100, 400)  # the first report: after the start-up
+    t_first, n_first = p._origin
+    p._origin = (t_first - 1.0, n_first - 100)  # 1 s for the 100 steps before it
+    assert p.eta(100, 400) == "~  3.0 s left"   # 300 steps at 100 per s, not 6 s per 100
+    assert ProgressPrinter("y", stream=io.StringIO()).eta(5, 10) == "time left unknown"
+
+
+def test_progress_on_a_terminal_clears_the_line_and_is_plain_on_a_pipe():
+    import io
+    from fatcosim.cli import ProgressPrinter
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    p = ProgressPrinter("x", stream=tty)
+    for n in (100, 200, 600):
+        p(n, 600)
+    # each rewrite starts at the line's beginning and erases what a longer earlier line left
+    parts = tty.getvalue().split("\r")[1:]
+    assert len(parts) == 3 and all(part.rstrip("\n").endswith(ProgressPrinter.CLEAR_TO_END) for part in parts)
+    assert parts[-1].endswith("done" + ProgressPrinter.CLEAR_TO_END + "\n")
+    pipe = io.StringIO()
+    q = ProgressPrinter("x", stream=pipe)
+    for n in range(0, 601, 50):
+        q(n, 600)
+    text = pipe.getvalue()
+    assert "\r" not in text and "\x1b" not in text
+    assert len(text.splitlines()) == 5  # 0, 25, 50, 75 and 100 %
 
 
 def test_quiet_keeps_one_line_per_scenario_and_no_table(tmp_path, capsys):

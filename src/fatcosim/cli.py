@@ -28,33 +28,49 @@ def _paragraphs(text: str, width: int = 92) -> str:
 
 
 class ProgressPrinter:
-    """Progress of one run on stderr: a live line on a terminal, a line every 25 % otherwise."""
+    """Progress of one run on stderr: a live line on a terminal, a line every 25 % otherwise.
+
+    The time left is extrapolated from the steps since the first report (the run's start-up before
+    it, loading the FMU and the first chunk, is not a rate). On a terminal the line is rewritten in
+    place and cleared to its end (no characters of a longer earlier line stay behind); on a pipe or
+    a file the lines are plain text, without control characters.
+    """
+
+    #: Erase from the cursor to the end of the line (ANSI; terminals only).
+    CLEAR_TO_END = "\x1b[K"
 
     def __init__(self, name: str, stream=None) -> None:
         self.name, self.stream = name, stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.t0 = time.perf_counter()
+        self._origin: tuple[float, int] | None = None  # (time, step) of the first report
         self._last_quarter = -1
 
     def __call__(self, n: int, total: int) -> None:
+        if self._origin is None:
+            self._origin = (time.perf_counter(), n)
         frac = n / total if total else 1.0
         elapsed = time.perf_counter() - self.t0
         text = f"[{self.name}] {100 * frac:5.1f}%  step {n}/{total}  {elapsed:6.1f} s elapsed, {self.eta(n, total)}"
         if self.tty:
-            self.stream.write("\r" + text + ("\n" if n >= total else ""))
+            self.stream.write("\r" + text + self.CLEAR_TO_END + ("\n" if n >= total else ""))
             self.stream.flush()
         elif int(4 * frac) > self._last_quarter:
             self._last_quarter = int(4 * frac)
             self.stream.write(text + "\n")
 
     def eta(self, n: int, total: int) -> str:
-        """``"~12.3 s left"``; ``"time left unknown"`` before the first step (nothing to extrapolate)."""
+        """``"~12.3 s left"`` from the rate since the first report; ``"time left unknown"`` until a
+        step has been made after it (nothing to extrapolate)."""
         if total and n >= total:
             return "done"
-        elapsed = time.perf_counter() - self.t0
-        if n <= 0 or not total or elapsed <= 0:
+        if self._origin is None or not total:
             return "time left unknown"
-        return f"~{elapsed * (total - n) / n:5.1f} s left"
+        t_first, n_first = self._origin
+        elapsed = time.perf_counter() - t_first
+        if n <= n_first or elapsed <= 0:
+            return "time left unknown"
+        return f"~{elapsed * (total - n) / (n - n_first):5.1f} s left"
 
 
 def _fmt(v, unit: str = "", scale: float = 1.0, digits: int = 4) -> str:
