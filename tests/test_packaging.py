@@ -93,7 +93,10 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
         files = {f"fatcosim/data/{p.relative_to(ROOT).as_posix()}"
                  for p in (ROOT / top).rglob("*") if p.is_file() and "__pycache__" not in p.parts}
         assert files <= shipped, files - shipped
-    assert "fatcosim/data/docs/plant.md" in shipped
+    # every doc a command, a report or the FMU cites (issue 23: an installed report said
+    # docs/reproduction.md was "not written yet")
+    docs = {f"fatcosim/data/docs/{p.name}" for p in (ROOT / "docs").glob("*.md")}
+    assert "fatcosim/data/docs/plant.md" in docs and docs <= shipped, docs - shipped
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     py = env_dir / "bin" / "python"
@@ -123,3 +126,8 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
     # the same FMU source and controller as the checkout's run (tests/test_plant_swap.py)
     assert m["max_abs_ef"] == pytest.approx(0.0920, abs=1e-4)
     assert list(work.iterdir()) == []  # nothing written into the working directory
+    # a bare name, and the docs a report cites, from the installed package (issue 23, item 1)
+    listed = _run([fatcosim, "scenarios", "list", "--set", "paper"], cwd=work, env=env).stdout
+    assert "paper/4.1_ke40k " in listed
+    docs = _run([str(py), "-c", "import fatcosim.data as d; print(d.docs_dir())"], cwd=work, env=env).stdout.strip()
+    assert Path(docs).is_relative_to(env_dir) and (Path(docs) / "reproduction.md").is_file()

@@ -233,6 +233,38 @@ def _cmd_inspect(args) -> int:
     return ins.verdict.exit_status
 
 
+def _cmd_scenarios_list(args) -> int:
+    from .scenario.catalog import CatalogError, entries
+    try:
+        found = entries(args.only)
+    except CatalogError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    width = max((len(e.ref) for e in found), default=0)
+    for e in found:
+        expected = f"{e.expected:g} N" if e.expected is not None else "-"
+        print(f"{e.ref:<{width}}  {expected:>9}  {e.description}")
+    return EXIT_OK
+
+
+def _cmd_scenarios_copy(args) -> int:
+    from .data import resolve_scenario_path
+    from .scenario.catalog import CatalogError, copy_scenario
+    source = resolve_scenario_path(args.name)
+    if not source.is_file():
+        print(f"error: {args.name}: no such scenario (a path, set/name or a bare name; "
+              "`fatcosim scenarios list` shows them)", file=sys.stderr)
+        return EXIT_INPUT
+    try:
+        written = copy_scenario(source, args.dir)
+    except CatalogError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    print(f"copied {source} to {written[0]}" + (f" (with {', '.join(p.name for p in written[1:])})"
+                                                if written[1:] else ""))
+    return EXIT_OK
+
+
 class _BadInput(Exception):
     """A command's input refused before anything runs: ``main`` prints ``error: <message>`` and
     returns EXIT_INPUT."""
@@ -448,6 +480,43 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--draft", action="store_true",
                    help="print only the draft TOML tables (to redirect into a file)")
     i.set_defaults(func=_cmd_inspect)
+
+    sc = sub.add_parser("scenarios", help="list the shipped scenarios, or copy one to edit",
+                        description=_paragraphs(
+                            "The scenarios shipped with fatcosim, in sets (paper: the 1 ms gain set; "
+                            "paper-gains, paper-gains-TF1: the paper's own gains at 1 us; tuned; examples; "
+                            "baselines). Every command and fatcosim.load_scenario take a scenario as a path, "
+                            "as a path relative to the shipped scenarios/ (paper/4.1_ke40k, "
+                            "scenarios/paper/4.1_ke40k.toml), or as a bare name (4.1_ke40k: the first set "
+                            "that has it, in the order paper, examples, tuned, baselines, paper-gains, "
+                            "paper-gains-TF1), from any folder.\n\n"
+                            "list: each scenario as set/name with its description and the max |e_f| its "
+                            "file expects. copy: an editable copy of one scenario (and the table files it "
+                            "reads) in DIR, which runs as it is; nothing is overwritten."),
+                        epilog="examples:\n"
+                               "  fatcosim scenarios list --set paper\n"
+                               "  fatcosim scenarios copy 4.1_ke40k my-cases/\n"
+                               "  fatcosim run my-cases/4.1_ke40k.toml --set controller.k_f=20\n\n"
+                               "exit status: 0 done; 2 bad input (no such set or scenario, a file of the copy "
+                               "already there).",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sc_sub = sc.add_subparsers(dest="action", metavar="ACTION", required=True)
+    sl = sc_sub.add_parser("list", help="the shipped scenarios: set/name, description, expected max |e_f|",
+                           description="List the shipped scenarios (set/name, description, expected max "
+                                       "|e_f| in N where the file states one).")
+    sl.add_argument("--set", dest="only", default=None, metavar="SET",
+                    help="only this set (paper, paper-gains, paper-gains-TF1, tuned, examples, baselines, "
+                         "or a sub-set such as tuned/robust_all)")
+    sl.set_defaults(func=_cmd_scenarios_list)
+    scp = sc_sub.add_parser("copy", help="write an editable copy of a shipped scenario",
+                            description="Copy a scenario (set/name, a bare name or a path) and the table "
+                                        "files it reads into DIR (default: the current folder); a relative "
+                                        "plant.fmu is made absolute, so that the copy runs as it is. Files "
+                                        "already in DIR are never overwritten (exit 2, naming them).")
+    scp.add_argument("name", metavar="NAME", help="the scenario: set/name, a bare name, or a path")
+    scp.add_argument("dir", nargs="?", type=Path, default=Path("."), metavar="DIR",
+                     help="where to write the copy (made if needed; default: .)")
+    scp.set_defaults(func=_cmd_scenarios_copy)
 
     from .studies.compare import IMAGE_TOL, RULES_TEXT
     c = sub.add_parser("compare", help="compare results with reference traces and figures",

@@ -1150,7 +1150,9 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), *, force: boo
     Parameters
     ----------
     path : str or Path
-        The scenario file.
+        The scenario file: a path, or a path relative to the shipped ``scenarios/``
+        (``paper/4.1_ke40k``), or a shipped scenario's bare name (``4.1_ke40k``), looked up
+        by `fatcosim.data.resolve_scenario_path` as every command does.
     overrides : iterable of str
         ``"dotted.key=value"`` strings from ``--set``, applied to the raw TOML before
         validation (``controller.k_f=20``, ``run.step=1e-6``, ``plant.fmu=other.fmu``).
@@ -1168,6 +1170,8 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), *, force: boo
         unknown key, a wrong type, a missing required key or a value out of range: the
         first one found, as one line ``"<file>: <dotted.key>: <what is wrong>"``.
     """
+    from ..data import resolve_scenario_path
+    path = resolve_scenario_path(path)
     file = str(path)
     data = read_toml(path)
     keys = apply_overrides(data, overrides, file)

@@ -470,9 +470,10 @@ def tables_markdown(aggs: list[dict]) -> str:
 
 
 def _load_base(directory: Path, case: str, law: str):
+    from ..data import resolve_scenario_path
     from ..scenario.schema import load_scenario
 
-    path = directory / f"{case}__{law}.toml"
+    path = resolve_scenario_path(directory / f"{case}__{law}.toml")  # shipped ones from any folder
     if not path.is_file():
         raise FileNotFoundError(f"{path}: missing base scenario of case {case!r}, law {law!r}")
     return path, load_scenario(path)

@@ -45,7 +45,6 @@ __all__ = [
 #: |ours - expected| at or below which a figure "agrees" with equations.md §7 [N].
 AGREE_TOL = 1e-3
 
-ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_SCENARIOS = Path("scenarios/paper")
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
@@ -441,7 +440,8 @@ def _demote(text: str, levels: int = 1) -> str:
 
 
 def _docs_dir() -> Path:
-    return ROOT / "docs"
+    from ..data import docs_dir
+    return docs_dir()
 
 
 def _plant_table(fmu: Path | None) -> str:
