@@ -56,8 +56,11 @@ def wrong_sign(py_plants):
 def test_wrong_sign_is_never_silent(wrong_sign, tmp_path):
     r = wrong_sign
     m = r.metrics
-    # what the issue found: "stable yes", no contact, every metric "-"
-    assert m["stable"] and m["t_contact"] is None and m["max_abs_ef"] is None
+    # what the issue found: "stable yes", no contact, every metric "-"; since issue 23 a run
+    # that asks for force and never touches the wall is not stable (bounded, not plausible)
+    assert m["t_contact"] is None and m["max_abs_ef"] is None
+    assert m["status"] == "complete" and not m["stable"]
+    assert m["reason"].startswith("implausible: no contact in the whole run")
     # now: the reaction force shows as f_e < 0 (the plant's f_e peaks near 0.92 N at this
     # wall; the tip never leaves it once it is there: 135 of 601 samples)
     f = r.columns["f_e"]

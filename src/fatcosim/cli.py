@@ -281,7 +281,10 @@ def _param_sets(args) -> list[str]:
             sets += overlay_sets(f)
     except ScenarioError as exc:
         raise _BadInput(exc) from None
-    return sets + list(getattr(args, "set", None) or ())
+    sets += list(getattr(args, "set", None) or ())
+    if getattr(args, "strict", False):
+        sets.append("run.strict=true")  # last, so that the flag wins over a file's run.strict
+    return sets
 
 
 def _cmd_report(args) -> int:
@@ -321,6 +324,13 @@ def _override_options(p, set_help: str | None = "override for every run (as in `
         p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     if params_help is not None:
         p.add_argument("--params", action="append", metavar="FILE.toml", help=params_help)
+
+
+def _strict_option(p) -> None:
+    p.add_argument("--strict", action="store_true",
+                   help="any sanity warning (f_e negative, no contact, degrees, kinematics) makes the run "
+                        "failed, with the warning as its reason (exit status 1); the same as "
+                        "--set run.strict=true. See docs/execution.md, 'What stable means'")
 
 
 def _force_option(p) -> None:
@@ -443,6 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "and RMS e_f, or where it stopped; the results folder); errors still go to stderr")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     _force_option(r)
+    _strict_option(r)
     r.set_defaults(func=_cmd_run)
 
     i = sub.add_parser("inspect", help="list a plant FMU's variables and draft its [plant.variables] mapping",
@@ -572,6 +583,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the workers need fatcosim installed, not the client's files "
                                    "(docs/execution.md)")
     _force_option(p)
+    _strict_option(p)
     _override_options(p, set_help=None, params_help="apply a parameter overlay of dotted keys (best.toml of "
                                                     "`fatcosim tune`) to every scenario")
     p.set_defaults(func=_cmd_report)
@@ -646,6 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sampling (default 0)")
     _out_option(sw, "sweep", "folder")
     _override_options(sw)
+    _strict_option(sw)
     sw.add_argument("--keep-traces", action="store_true",
                     help="keep every member's samples in DIR/runs/<point>/<name>/ (and, for one axis, draw "
                          "e_f of all points per scenario, like the paper's Fig. 4)")
@@ -695,6 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="carry on an interrupted tune from DIR/checkpoint.pkl (its scenarios, ranges and "
                          "settings; only --jobs/--scheduler may change)")
     _override_options(tu)
+    _strict_option(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
     return parser

@@ -111,7 +111,7 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: bool = True,
                     staged.discard()
                 if report is not None:
                     report(metrics, folder)
-                if run_status != "complete":
+                if run_status != "complete" or not metrics.get("stable"):  # not bounded and plausible
                     status = EXIT_FAILED
             if stop.signum is not None:
                 print(f"{stop.name}: the samples up to the interruption are saved and marked interrupted; "

@@ -21,7 +21,7 @@ from .derived import MEASURED
 from .results import RunResult
 from ..scenario.schema import Scenario, env_parameters
 
-__all__ = ["run_scenario", "run_stream", "run_metrics", "resolve_fmu", "make_controller", "CHUNK"]
+__all__ = ["run_scenario", "run_stream", "run_metrics", "implausible", "resolve_fmu", "make_controller", "CHUNK"]
 
 Progress = Callable[[int, int], None]
 Sink = Callable[[np.ndarray], None]
@@ -133,7 +133,50 @@ def run_metrics(scenario: Scenario, info: dict, figures: dict, warnings: list | 
     for key in ("expected_max_abs_ef", "expected_rms_ef"):
         metrics[key] = getattr(scenario, key)
     metrics.update(scenario.expected)
+    if metrics["stable"]:  # reached its end: is it also plausible?
+        if run.strict and metrics["warnings"]:
+            why = f"--strict: {metrics['warnings'][0]}"
+            metrics["status"] = "failed"
+        else:
+            why = implausible(metrics)
+        if why is not None:
+            metrics["stable"], metrics["reason"] = False, why
     return metrics
+
+
+def implausible(metrics: dict) -> str | None:
+    """Why a run that reached its stop time is still not ``stable`` (None: it is).
+
+    ``stable`` means bounded and plausible (docs/execution.md): no limit tripped, nothing
+    non-finite, and a force error that says the loop tracks. Over the evaluation window
+    (t >= t_eval) with a desired force (``max_abs_fd`` > 0, the largest |f_d| there):
+
+    - there is contact (a run whose references.f_d asks for force and that never touches the
+      wall, or not in the window, measured nothing: a wrong sign of f_e, a plant with another
+      wall, a finger not under control; the sanity check's no-contact warning says which);
+    - ``max_abs_ef < max_abs_fd - FORCE_EPS``: an error as large as the force asked for (no
+      measurable force at that instant, `fatcosim.engine.sanity.FORCE_EPS`, or twice the force)
+      is no tracking, whatever ran: a plant that is not a finger (a
+      first-order lag with the contract's names: 25 N against 25 N), a wrong sign or scale of
+      f_e, or gains that do not hold (k_f = 10 on 4.1: 139 N against 25 N).
+
+    Where f_d is 0 over the whole window (a free-space or zero-force study) no bound applies.
+    """
+    from .sanity import FORCE_EPS, NO_CONTACT
+
+    ef, fd, t_eval = metrics.get("max_abs_ef"), metrics.get("max_abs_fd"), metrics.get("t_eval")
+    if any(w.startswith(NO_CONTACT) for w in metrics.get("warnings") or ()):
+        return "implausible: no contact in the whole run, although references.f_d asks for force (see the warning)"
+    if not fd:  # f_d follows its schedule only from the first contact on: 0 before
+        return None
+    if ef is None:
+        return (f"implausible: no contact at t >= {t_eval:g} s, although f_d asks for up to {fd:.4g} N "
+                "there: nothing was measured (check the sign of f_e, the wall and x_d)")
+    if ef < fd - FORCE_EPS:
+        return None
+    return (f"implausible: max |e_f| = {ef:.4g} N over t >= {t_eval:g} s is as large as the "
+            f"largest desired force there ({fd:.4g} N): the loop does not track (check the sign and "
+            "scale of f_e, that the plant is a finger, and the gains)")
 
 
 def open_plant(scenario: Scenario, path: Path) -> FMUPlant:

@@ -37,7 +37,7 @@ COLUMN_UNITS = {
 #: The unit of every number in metrics.json that has one (its ``units`` map).
 METRIC_UNITS = {
     "t_eval": "s", "n_eval": "1", "max_abs_ef": "N", "t_max_abs_ef": "s", "rms_ef": "N", "max_abs_ef_contact": "N",
-    "t_contact": "s", "max_abs_ey": "m", "rms_ey": "m", "t_fail": "s", "t_reached": "s", "steps": "1",
+    "max_abs_fd": "N", "t_contact": "s", "max_abs_ey": "m", "rms_ey": "m", "t_fail": "s", "t_reached": "s", "steps": "1",
     "planned_steps": "1",
     "step": "s", "wall_s": "s", "us_per_step": "us", "expected_max_abs_ef": "N", "expected_rms_ef": "N",
     "plant_fmi_version": "1", "expected_diverges": "1", "expected_tol": "N",
@@ -90,7 +90,8 @@ def compute_metrics(columns: dict[str, np.ndarray], t_eval: float) -> dict:
         ``max_abs_ef_contact``: over all contact samples; ``max_abs_ey``,
         ``rms_ey``: |y - y_d| over the whole run; ``t_contact``: first contact
         sample (None without contact); ``t_max_abs_ef``: when the max occurred;
-        ``n_eval``: number of samples in the evaluation window.
+        ``n_eval``: number of samples in the evaluation window; ``max_abs_fd``: the largest
+        |f_d| at t >= t_eval, in contact or not (the bound of "stable"; None without samples there).
         Figures over an empty window are None.
     """
     t = columns["time"]
@@ -107,6 +108,7 @@ def compute_metrics(columns: dict[str, np.ndarray], t_eval: float) -> dict:
         m["rms_ef"] = float(math.sqrt(np.mean(ew * ew)))
     else:
         m["max_abs_ef"] = m["t_max_abs_ef"] = m["rms_ef"] = None
+    m["max_abs_fd"] = _finite_max_abs(columns["f_d"][t >= t_eval - 5e-10])
     m["max_abs_ef_contact"] = _finite_max_abs(e_f[contact]) if contact.any() else None
     m["t_contact"] = float(t[contact][0]) if contact.any() else None
     e_y = columns["e_y"]

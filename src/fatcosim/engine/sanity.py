@@ -33,7 +33,7 @@ import numpy as np
 from .derived import profile_values
 
 __all__ = ["SanityAccumulator", "sanity_warnings", "FORCE_EPS", "MIN_NEGATIVE",
-           "KINEMATICS_TOL", "F_D_POINTS", "DEG"]
+           "KINEMATICS_TOL", "F_D_POINTS", "DEG", "NO_CONTACT"]
 
 #: |f_e| [N] below which a sample counts as zero force (rounding of a contact law's
 #: k (x - x_e) at 1e5 N/m and 1e-11 m; far below the 0.01 N the controller resolves).
@@ -48,6 +48,8 @@ KINEMATICS_TOL = 1e-6
 F_D_POINTS = 2000
 #: Degrees to radians.
 DEG = math.pi / 180.0
+#: How the no-contact warning begins (`fatcosim.engine.master.implausible` looks for it).
+NO_CONTACT = "no contact in the whole run"
 _TURN = 2.0 * math.pi
 
 
@@ -183,7 +185,7 @@ class SanityAccumulator:
         # (not when the angles are off: then the finger is not under control at all)
         if not self.contact and self.f_d_max > 0.0 and not degrees:
             out.append(
-                f"no contact in the whole run (f_e never rose above 0), although references.f_d "
+                f"{NO_CONTACT} (f_e never rose above 0), although references.f_d "
                 f"reaches {self.f_d_max:.4g} N (at t = {self.t_f_d_max:.6g} s): the finger never "
                 "pressed on the wall. Check the wall ([environment], or the plant's own), x_d, "
                 "and the sign of f_e")

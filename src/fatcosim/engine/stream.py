@@ -55,12 +55,13 @@ class MetricsAccumulator:
         self.t_eval = float(t_eval)
         self.n_eval = 0
         self._ef_max, self._ef_tmax, self._ef_sq, self._ef_n = -1.0, None, 0.0, 0
+        self._fd_max = -1.0
         self._efc_max = -1.0
         self._ey_max, self._ey_sq, self._ey_n = -1.0, 0.0, 0
         self.t_contact: float | None = None
 
     def update(self, cols: dict[str, np.ndarray]) -> None:
-        """Add a chunk (columns ``time``, ``contact``, ``e_f``, ``e_y``)."""
+        """Add a chunk (columns ``time``, ``contact``, ``e_f``, ``e_y``, ``f_d``)."""
         with np.errstate(over="ignore", invalid="ignore"):  # a diverging run's squares may overflow
             self._update(cols)
 
@@ -72,6 +73,9 @@ class MetricsAccumulator:
         # half a nanosecond of slack: t comes from a counted grid t0 + n h
         window = contact & (t >= self.t_eval - 5e-10)
         self.n_eval += int(window.sum())
+        fw = cols["f_d"][t >= self.t_eval - 5e-10]  # the time window, in contact or not
+        if fw.size:
+            self._fd_max = max(self._fd_max, float(np.max(np.abs(fw))))
         ew, tw = e_f[window], t[window]
         fin = np.isfinite(ew)
         ew, tw = ew[fin], tw[fin]
@@ -100,6 +104,7 @@ class MetricsAccumulator:
             m["rms_ef"] = math.sqrt(self._ef_sq / self._ef_n)
         else:
             m["max_abs_ef"] = m["t_max_abs_ef"] = m["rms_ef"] = None
+        m["max_abs_fd"] = self._fd_max if self._fd_max >= 0 else None
         m["max_abs_ef_contact"] = self._efc_max if self._efc_max >= 0 else None
         m["t_contact"] = self.t_contact
         m["max_abs_ey"] = self._ey_max if self._ey_max >= 0 else None

@@ -126,6 +126,9 @@ class RunConfig:
         always use every sample. For fine-step runs (1 us: 600,000 samples).
     timeout : float or None
         Wall-clock budget of the run [s]; None: :attr:`timeout_s`'s default.
+    strict : bool
+        Any sanity warning makes the run ``failed`` with the warning as its reason
+        (``--strict``; docs/execution.md, "What stable means").
     """
 
     stop_time: float
@@ -137,6 +140,7 @@ class RunConfig:
     max_position_error: float = 0.05
     output_every: int = 1
     timeout: float | None = None
+    strict: bool = False
 
     @property
     def n_steps(self) -> int:
@@ -777,7 +781,15 @@ def _run(t: _Table) -> RunConfig:
         max_position_error=t.number("max_position_error", 0.05, gt=0.0),
         output_every=t.integer("output_every", 1, lo=1),
         timeout=t.number("timeout", gt=0.0) if t.has("timeout") else None,
+        strict=_boolean(t, "strict", False),
     )
+
+
+def _boolean(t: _Table, name: str, default: bool) -> bool:
+    value = t.raw(name, default)
+    if not isinstance(value, bool):
+        raise t.error(name, f"must be true or false, got {_show(value)}")
+    return value
 
 
 def _plant(t: _Table, source: Path | None) -> PlantConfig:
@@ -1000,7 +1012,8 @@ def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
                 if _EXPECTED_NAME.match(k) and k not in _TOP_KEYS}
 
     run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
-                                "max_torque", "max_position_error", "output_every", "timeout")))
+                                "max_torque", "max_position_error", "output_every", "timeout",
+                                "strict")))
     plant = _plant(top.sub("plant", ("fmu", "parameters", "variables", "parameter_names",
                                      "interface", "rtol"),
                            required=False), source)
@@ -1214,6 +1227,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
                 "max_position_error": r.max_position_error, "output_every": r.output_every}
     if r.timeout is not None:
         d["run"]["timeout"] = r.timeout
+    if r.strict:
+        d["run"]["strict"] = True
     plant: dict[str, Any] = {}
     if s.plant.fmu is not None:
         plant["fmu"] = str(s.plant.fmu)
