@@ -188,3 +188,22 @@ def test_run_help_states_the_metric_grid(capsys):
     assert "control samples t_n = t0 + n*run.step" in out
     assert "a peak between two control samples is not seen" in out
     assert "--quiet" in out and "no summary table" in out
+
+
+def test_every_commands_help_is_wrapped(capsys):
+    """Issue 23: seven commands printed their description as one line of 500+ characters. Every
+    help text's prose now fits HELP_WIDTH; only command examples may be longer."""
+    import re
+    from fatcosim.cli import HELP_WIDTH, build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
+    commands = [[]] + [[name] for name in sub.choices]
+    commands += [["scenarios", "list"], ["scenarios", "copy"]]
+    for argv in commands:
+        with pytest.raises(SystemExit):
+            main(argv + ["--help"])
+        out = capsys.readouterr().out
+        long = [line for line in out.splitlines()
+                if len(line) > HELP_WIDTH and not re.match(r"\s+(nice )?fatcosim ", line)]
+        assert long == [], (argv, long)

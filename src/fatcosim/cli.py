@@ -21,10 +21,64 @@ a second writer on it); 3 the FMU build failed; 130 / 143 stopped by SIGINT / SI
 docs: README.md, docs/scenarios.md (scenario format), docs/plant.md (the plant FMU)."""
 
 
-def _paragraphs(text: str, width: int = 92) -> str:
+#: Width of the help texts' prose (argparse's raw formatter keeps what it is given).
+HELP_WIDTH = 92
+
+
+def _paragraphs(text: str, width: int = HELP_WIDTH) -> str:
     """``text`` wrapped paragraph by paragraph (for the raw-formatted help descriptions)."""
     import textwrap
     return "\n\n".join(textwrap.fill(p, width) for p in text.split("\n\n"))
+
+
+def _wrap_prose(text: str | None) -> str | None:
+    """A help description or epilog wrapped to :data:`HELP_WIDTH`: each run of plain lines is
+    filled as one paragraph (a line that starts with ``word:``, such as ``exit status:`` or
+    ``docs:``, starts a new one); an indented line (a list item) too long for the width continues
+    on lines indented four more; command examples (``  fatcosim ...``) are kept as written."""
+    import re
+    import textwrap
+    if not text:
+        return text
+    out: list[str] = []
+    block: list[str] = []
+
+    def flush() -> None:
+        if block:
+            joined = " ".join(line.strip() for line in block)
+            out.extend(textwrap.wrap(joined, HELP_WIDTH) if len(block) > 1 or len(joined) > HELP_WIDTH
+                       else [joined])
+            block.clear()
+
+    for line in text.split("\n"):
+        indent = line[:len(line) - len(line.lstrip())]
+        if not line.strip():
+            flush()
+            out.append("")
+        elif indent:
+            flush()
+            body = line.strip()
+            if len(line) <= HELP_WIDTH or re.match(r"(nice )?fatcosim\b", body):
+                out.append(line)
+            else:
+                out.extend(textwrap.wrap(body, HELP_WIDTH, initial_indent=indent,
+                                         subsequent_indent=indent + "    "))
+        else:
+            if re.match(r"[a-z][a-z ]*: ", line):
+                flush()
+            block.append(line)
+    flush()
+    return "\n".join(out)
+
+
+def _wrap_all(parser: argparse.ArgumentParser) -> None:
+    """Wrap the prose of ``parser`` and of every subcommand's parser (issue 23: seven commands
+    printed their description as one line of 500+ characters)."""
+    parser.description, parser.epilog = _wrap_prose(parser.description), _wrap_prose(parser.epilog)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _wrap_all(sub)
 
 
 class ProgressPrinter:
@@ -711,6 +765,7 @@ def build_parser() -> argparse.ArgumentParser:
     _strict_option(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
+    _wrap_all(parser)
     return parser
 
 
