@@ -27,40 +27,110 @@ lists every file in it); any other folder in the way is refused, naming its file
 docs: README.md, docs/scenarios.md (scenario format), docs/plant.md (the plant FMU)."""
 
 
-def _paragraphs(text: str, width: int = 92) -> str:
+#: Width of the help texts' prose (argparse's raw formatter keeps what it is given).
+HELP_WIDTH = 92
+
+
+def _paragraphs(text: str, width: int = HELP_WIDTH) -> str:
     """``text`` wrapped paragraph by paragraph (for the raw-formatted help descriptions)."""
     import textwrap
     return "\n\n".join(textwrap.fill(p, width) for p in text.split("\n\n"))
 
 
+def _wrap_prose(text: str | None) -> str | None:
+    """A help description or epilog wrapped to :data:`HELP_WIDTH`: each run of plain lines is
+    filled as one paragraph (a line that starts with ``word:``, such as ``exit status:`` or
+    ``docs:``, starts a new one); an indented line (a list item) too long for the width continues
+    on lines indented four more; command examples (``  fatcosim ...``) are kept as written."""
+    import re
+    import textwrap
+    if not text:
+        return text
+    out: list[str] = []
+    block: list[str] = []
+
+    def flush() -> None:
+        if block:
+            joined = " ".join(line.strip() for line in block)
+            out.extend(textwrap.wrap(joined, HELP_WIDTH) if len(block) > 1 or len(joined) > HELP_WIDTH
+                       else [joined])
+            block.clear()
+
+    for line in text.split("\n"):
+        indent = line[:len(line) - len(line.lstrip())]
+        if not line.strip():
+            flush()
+            out.append("")
+        elif indent:
+            flush()
+            body = line.strip()
+            if len(line) <= HELP_WIDTH or re.match(r"(nice )?fatcosim\b", body):
+                out.append(line)
+            else:
+                out.extend(textwrap.wrap(body, HELP_WIDTH, initial_indent=indent,
+                                         subsequent_indent=indent + "    "))
+        else:
+            if re.match(r"[a-z][a-z ]*: ", line):
+                flush()
+            block.append(line)
+    flush()
+    return "\n".join(out)
+
+
+def _wrap_all(parser: argparse.ArgumentParser) -> None:
+    """Wrap the prose of ``parser`` and of every subcommand's parser (issue 23: seven commands
+    printed their description as one line of 500+ characters)."""
+    parser.description, parser.epilog = _wrap_prose(parser.description), _wrap_prose(parser.epilog)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _wrap_all(sub)
+
+
 class ProgressPrinter:
-    """Progress of one run on stderr: a live line on a terminal, a line every 25 % otherwise."""
+    """Progress of one run on stderr: a live line on a terminal, a line every 25 % otherwise.
+
+    The time left is extrapolated from the steps since the first report (the run's start-up before
+    it, loading the FMU and the first chunk, is not a rate). On a terminal the line is rewritten in
+    place and cleared to its end (no characters of a longer earlier line stay behind); on a pipe or
+    a file the lines are plain text, without control characters.
+    """
+
+    #: Erase from the cursor to the end of the line (ANSI; terminals only).
+    CLEAR_TO_END = "\x1b[K"
 
     def __init__(self, name: str, stream=None) -> None:
         self.name, self.stream = name, stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.t0 = time.perf_counter()
+        self._origin: tuple[float, int] | None = None  # (time, step) of the first report
         self._last_quarter = -1
 
     def __call__(self, n: int, total: int) -> None:
+        if self._origin is None:
+            self._origin = (time.perf_counter(), n)
         frac = n / total if total else 1.0
         elapsed = time.perf_counter() - self.t0
         text = f"[{self.name}] {100 * frac:5.1f}%  step {n}/{total}  {elapsed:6.1f} s elapsed, {self.eta(n, total)}"
         if self.tty:
-            self.stream.write("\r" + text + ("\n" if n >= total else ""))
+            self.stream.write("\r" + text + self.CLEAR_TO_END + ("\n" if n >= total else ""))
             self.stream.flush()
         elif int(4 * frac) > self._last_quarter:
             self._last_quarter = int(4 * frac)
             self.stream.write(text + "\n")
 
     def eta(self, n: int, total: int) -> str:
-        """``"~12.3 s left"``; ``"time left unknown"`` before the first step (nothing to extrapolate)."""
+        """``"~12.3 s left"`` from the rate since the first report; ``"time left unknown"`` until a
+        step has been made after it (nothing to extrapolate)."""
         if total and n >= total:
             return "done"
-        elapsed = time.perf_counter() - self.t0
-        if n <= 0 or not total or elapsed <= 0:
+        if self._origin is None or not total:
             return "time left unknown"
-        return f"~{elapsed * (total - n) / n:5.1f} s left"
+        t_first, n_first = self._origin
+        elapsed = time.perf_counter() - t_first
+        if n <= n_first or elapsed <= 0:
+            return "time left unknown"
+        return f"~{elapsed * (total - n) / (n - n_first):5.1f} s left"
 
 
 def _fmt(v, unit: str = "", scale: float = 1.0, digits: int = 4) -> str:
@@ -215,8 +285,44 @@ def _cmd_inspect(args) -> int:
     except PlantError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    print(ins.draft() if args.draft else "\n".join(ins.lines()), end="" if args.draft else "\n")
-    return EXIT_FAILED if ins.check else EXIT_OK
+    if args.draft:  # the TOML alone on stdout, to redirect into a file; the verdict beside it
+        print(ins.draft(), end="")
+        print(f"verdict: {ins.verdict.text}", file=sys.stderr)
+    else:
+        print("\n".join(ins.lines()))
+    return ins.verdict.exit_status
+
+
+def _cmd_scenarios_list(args) -> int:
+    from .scenario.catalog import CatalogError, entries
+    try:
+        found = entries(args.only)
+    except CatalogError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    width = max((len(e.ref) for e in found), default=0)
+    for e in found:
+        expected = f"{e.expected:g} N" if e.expected is not None else "-"
+        print(f"{e.ref:<{width}}  {expected:>9}  {e.description}")
+    return EXIT_OK
+
+
+def _cmd_scenarios_copy(args) -> int:
+    from .data import resolve_scenario_path
+    from .scenario.catalog import CatalogError, copy_scenario
+    source = resolve_scenario_path(args.name)
+    if not source.is_file():
+        print(f"error: {args.name}: no such scenario (a path, set/name or a bare name; "
+              "`fatcosim scenarios list` shows them)", file=sys.stderr)
+        return EXIT_INPUT
+    try:
+        written = copy_scenario(source, args.dir)
+    except CatalogError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    print(f"copied {source} to {written[0]}" + (f" (with {', '.join(p.name for p in written[1:])})"
+                                                if written[1:] else ""))
+    return EXIT_OK
 
 
 class _BadInput(Exception):
@@ -235,7 +341,10 @@ def _param_sets(args) -> list[str]:
             sets += overlay_sets(f)
     except ScenarioError as exc:
         raise _BadInput(exc) from None
-    return sets + list(getattr(args, "set", None) or ())
+    sets += list(getattr(args, "set", None) or ())
+    if getattr(args, "strict", False):
+        sets.append("run.strict=true")  # last, so that the flag wins over a file's run.strict
+    return sets
 
 
 def _cmd_report(args) -> int:
@@ -275,6 +384,13 @@ def _override_options(p, set_help: str | None = "override for every run (as in `
         p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     if params_help is not None:
         p.add_argument("--params", action="append", metavar="FILE.toml", help=params_help)
+
+
+def _strict_option(p) -> None:
+    p.add_argument("--strict", action="store_true",
+                   help="any sanity warning (f_e negative, no contact, degrees, kinematics) makes the run "
+                        "failed, with the warning as its reason (exit status 1); the same as "
+                        "--set run.strict=true. See docs/execution.md, 'What stable means'")
 
 
 def _force_option(p) -> None:
@@ -399,6 +515,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "and RMS e_f, or where it stopped; the results folder); errors still go to stderr")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     _force_option(r)
+    _strict_option(r)
     r.set_defaults(func=_cmd_run)
 
     i = sub.add_parser("inspect", help="list a plant FMU's variables and draft its [plant.variables] mapping",
@@ -409,15 +526,20 @@ def build_parser() -> argparse.ArgumentParser:
                                    "what is uncertain marked CHECK (a guessed name, the sign of f_e, degrees); "
                                    "then a draft of [plant.variables] and [plant.parameter_names] to paste into "
                                    "a scenario file. With --scenario, also check that scenario's mapping as a "
-                                   "run would on load, without running. Nothing of the FMU's code runs unless "
-                                   "--probe is given.",
+                                   "run would on load, without running. The last line is the verdict: usable "
+                                   "as a finger plant with this mapping, needs a mapping (what to write and "
+                                   "what to check), or not a finger plant (the reasons). Inputs and outputs a "
+                                   "run cannot map (arrays, clocks) are flagged, never mapped. Nothing of the "
+                                   "FMU's code runs unless --probe is given.",
                        epilog="examples:\n"
                               "  fatcosim inspect fmus/FingerPlantPy.fmu\n"
                               "  fatcosim inspect fmus/FingerPlantPy.fmu --probe --draft > mapping.toml\n"
                               "  fatcosim inspect --scenario scenarios/examples/4.1_ke40k_pythonfmu.toml\n\n"
-                              "exit status: 0 done (and the scenario's mapping passes); 1 the scenario's "
-                              "mapping would be refused (every problem listed); 2 bad input (no such FMU, "
-                              "not an FMU, FMI 1.0, bad scenario file).\ndocs: docs/plant-interface.md.",
+                              "exit status: 0 a complete mapping was found (usable, or needs the mapping the "
+                              "verdict names; with --scenario: that mapping passes); 1 the FMU cannot serve\n"
+                              "as a finger plant, or the scenario's mapping would be refused (every problem "
+                              "listed); 2 bad input (no such FMU,\nnot an FMU, FMI 1.0, bad scenario file).\n"
+                              "docs: docs/plant-interface.md.",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     i.add_argument("fmu", nargs="?", type=Path, default=None, metavar="FMU",
                    help="the plant FMU (default with --scenario: the scenario's plant.fmu)")
@@ -431,6 +553,43 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--draft", action="store_true",
                    help="print only the draft TOML tables (to redirect into a file)")
     i.set_defaults(func=_cmd_inspect)
+
+    sc = sub.add_parser("scenarios", help="list the shipped scenarios, or copy one to edit",
+                        description=_paragraphs(
+                            "The scenarios shipped with fatcosim, in sets (paper: the 1 ms gain set; "
+                            "paper-gains, paper-gains-TF1: the paper's own gains at 1 us; tuned; examples; "
+                            "baselines). Every command and fatcosim.load_scenario take a scenario as a path, "
+                            "as a path relative to the shipped scenarios/ (paper/4.1_ke40k, "
+                            "scenarios/paper/4.1_ke40k.toml), or as a bare name (4.1_ke40k: the first set "
+                            "that has it, in the order paper, examples, tuned, baselines, paper-gains, "
+                            "paper-gains-TF1), from any folder.\n\n"
+                            "list: each scenario as set/name with its description and the max |e_f| its "
+                            "file expects. copy: an editable copy of one scenario (and the table files it "
+                            "reads) in DIR, which runs as it is; nothing is overwritten."),
+                        epilog="examples:\n"
+                               "  fatcosim scenarios list --set paper\n"
+                               "  fatcosim scenarios copy 4.1_ke40k my-cases/\n"
+                               "  fatcosim run my-cases/4.1_ke40k.toml --set controller.k_f=20\n\n"
+                               "exit status: 0 done; 2 bad input (no such set or scenario, a file of the copy "
+                               "already there).",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sc_sub = sc.add_subparsers(dest="action", metavar="ACTION", required=True)
+    sl = sc_sub.add_parser("list", help="the shipped scenarios: set/name, description, expected max |e_f|",
+                           description="List the shipped scenarios (set/name, description, expected max "
+                                       "|e_f| in N where the file states one).")
+    sl.add_argument("--set", dest="only", default=None, metavar="SET",
+                    help="only this set (paper, paper-gains, paper-gains-TF1, tuned, examples, baselines, "
+                         "or a sub-set such as tuned/robust_all)")
+    sl.set_defaults(func=_cmd_scenarios_list)
+    scp = sc_sub.add_parser("copy", help="write an editable copy of a shipped scenario",
+                            description="Copy a scenario (set/name, a bare name or a path) and the table "
+                                        "files it reads into DIR (default: the current folder); a relative "
+                                        "plant.fmu is made absolute, so that the copy runs as it is. Files "
+                                        "already in DIR are never overwritten (exit 2, naming them).")
+    scp.add_argument("name", metavar="NAME", help="the scenario: set/name, a bare name, or a path")
+    scp.add_argument("dir", nargs="?", type=Path, default=Path("."), metavar="DIR",
+                     help="where to write the copy (made if needed; default: .)")
+    scp.set_defaults(func=_cmd_scenarios_copy)
 
     from .studies.compare import IMAGE_TOL, RULES_TEXT
     c = sub.add_parser("compare", help="compare results with reference traces and figures",
@@ -486,6 +645,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the workers need fatcosim installed, not the client's files "
                                    "(docs/execution.md)")
     _force_option(p)
+    _strict_option(p)
     _override_options(p, set_help=None, params_help="apply a parameter overlay of dotted keys (best.toml of "
                                                     "`fatcosim tune`) to every scenario")
     p.set_defaults(func=_cmd_report)
@@ -562,6 +722,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sampling (default 0)")
     _out_option(sw, "sweep", "folder")
     _override_options(sw)
+    _strict_option(sw)
     sw.add_argument("--keep-traces", action="store_true",
                     help="keep every member's samples in DIR/runs/<point>/<name>/ (and, for one axis, draw "
                          "e_f of all points per scenario, like the paper's Fig. 4)")
@@ -613,8 +774,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="carry on an interrupted tune from DIR/checkpoint.pkl (its scenarios, ranges and "
                          "settings; only --jobs/--scheduler may change)")
     _override_options(tu)
+    _strict_option(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
+    _wrap_all(parser)
     return parser
 
 

@@ -126,6 +126,9 @@ class RunConfig:
         always use every sample. For fine-step runs (1 us: 600,000 samples).
     timeout : float or None
         Wall-clock budget of the run [s]; None: :attr:`timeout_s`'s default.
+    strict : bool
+        Any sanity warning makes the run ``failed`` with the warning as its reason
+        (``--strict``; docs/execution.md, "What stable means").
     """
 
     stop_time: float
@@ -137,6 +140,7 @@ class RunConfig:
     max_position_error: float = 0.05
     output_every: int = 1
     timeout: float | None = None
+    strict: bool = False
 
     @property
     def n_steps(self) -> int:
@@ -777,7 +781,15 @@ def _run(t: _Table) -> RunConfig:
         max_position_error=t.number("max_position_error", 0.05, gt=0.0),
         output_every=t.integer("output_every", 1, lo=1),
         timeout=t.number("timeout", gt=0.0) if t.has("timeout") else None,
+        strict=_boolean(t, "strict", False),
     )
+
+
+def _boolean(t: _Table, name: str, default: bool) -> bool:
+    value = t.raw(name, default)
+    if not isinstance(value, bool):
+        raise t.error(name, f"must be true or false, got {_show(value)}")
+    return value
 
 
 def _plant(t: _Table, source: Path | None) -> PlantConfig:
@@ -1000,7 +1012,8 @@ def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
                 if _EXPECTED_NAME.match(k) and k not in _TOP_KEYS}
 
     run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
-                                "max_torque", "max_position_error", "output_every", "timeout")))
+                                "max_torque", "max_position_error", "output_every", "timeout",
+                                "strict")))
     plant = _plant(top.sub("plant", ("fmu", "parameters", "variables", "parameter_names",
                                      "interface", "rtol"),
                            required=False), source)
@@ -1150,7 +1163,9 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), *, force: boo
     Parameters
     ----------
     path : str or Path
-        The scenario file.
+        The scenario file: a path, or a path relative to the shipped ``scenarios/``
+        (``paper/4.1_ke40k``), or a shipped scenario's bare name (``4.1_ke40k``), looked up
+        by `fatcosim.data.resolve_scenario_path` as every command does.
     overrides : iterable of str
         ``"dotted.key=value"`` strings from ``--set``, applied to the raw TOML before
         validation (``controller.k_f=20``, ``run.step=1e-6``, ``plant.fmu=other.fmu``).
@@ -1168,6 +1183,8 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), *, force: boo
         unknown key, a wrong type, a missing required key or a value out of range: the
         first one found, as one line ``"<file>: <dotted.key>: <what is wrong>"``.
     """
+    from ..data import resolve_scenario_path
+    path = resolve_scenario_path(path)
     file = str(path)
     data = read_toml(path)
     keys = apply_overrides(data, overrides, file)
@@ -1210,6 +1227,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
                 "max_position_error": r.max_position_error, "output_every": r.output_every}
     if r.timeout is not None:
         d["run"]["timeout"] = r.timeout
+    if r.strict:
+        d["run"]["strict"] = True
     plant: dict[str, Any] = {}
     if s.plant.fmu is not None:
         plant["fmu"] = str(s.plant.fmu)
