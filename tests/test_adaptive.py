@@ -32,7 +32,7 @@ def test_omegas_from_weights_hand_worked():
     expected = [-1270 * (-3.81 * zz) / 50000, -3000 * (-0.09 * zz) / 50000,
                 1270 * (0.381 * zz) / 50000, 3000 * (0.09 * zz) / 50000]
     np.testing.assert_allclose(om, expected, rtol=1e-12)
-    # equations.md §6: the four add up to (Gamma / k'_e) h e_f |Z|^2,
+    # docs/equations.md §6: the four add up to (Gamma / k'_e) h e_f |Z|^2,
     # Gamma = b_d^2 (Q1 + Q3) + k_d^2 (Q2 + Q4)
     gamma = 1270.0 ** 2 * 33.0 + 3000.0 ** 2 * 0.6
     assert om.sum() == pytest.approx(gamma / 50000 * 1e-3 * 0.1 * zz, rel=1e-12)

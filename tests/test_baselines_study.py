@@ -127,7 +127,7 @@ def test_small_study_end_to_end(tmp_path, plant_fmu, monkeypatch):
     with open(out / "runs.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 44
-    # delay 0 is the ideal sensor: FAT's own 4.1 figure (equations.md §7: 0.092 N)
+    # delay 0 is the ideal sensor: FAT's own 4.1 figure (docs/equations.md §7: 0.092 N)
     r0 = next(r for r in rows if r["block"] == "delay" and r["law"] == "fat" and r["case"] == "4.1_ke40k"
               and r["setting"] == "sensor.delay_samples=0")
     assert float(r0["max_abs_ef"]) == pytest.approx(0.092, abs=5e-4)

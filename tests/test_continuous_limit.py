@@ -3,7 +3,7 @@
 An independent computation (tests/ideal_loop.py: the contact-phase ODE with the target impedance
 achieved exactly, scipy LSODA, no plant and no inner loop) must give the figures of the full
 co-simulation at 1 us, with T_F = 2 s (scenarios/paper-gains/) and with T_F = 1 s
-(scenarios/paper-gains-TF1/, the T_F of equations.md §7's paper-gain column). Both agree with §7
+(scenarios/paper-gains-TF1/, the T_F of docs/equations.md §7's paper-gain column). Both agree with §7
 only at its T_F: the force error depends on T_F (docs/reproduction.md).
 """
 import math

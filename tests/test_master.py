@@ -30,7 +30,7 @@ def run_40k(fmu):
 def test_ke40k_reproduces_the_independent_figures(run_40k):
     m = run_40k.metrics
     assert m["stable"] and m["steps"] == 600
-    # equations.md §7: 0.0920 / 0.0591 N, quoted to 4 decimals (rounding 5e-5 N); the paper claims < 0.1 N
+    # docs/equations.md §7: 0.0920 / 0.0591 N, quoted to 4 decimals (rounding 5e-5 N); the paper claims < 0.1 N
     assert m["max_abs_ef"] == pytest.approx(0.0920, abs=5e-5)
     assert m["max_abs_ef"] < 0.1
     assert m["rms_ef"] == pytest.approx(0.0591, abs=5e-5)
@@ -63,7 +63,7 @@ def test_ke40k_trace_is_consistent(run_40k):
 def test_ke10k_against_the_independent_figure(fmu):
     m = run_scenario(load_scenario(PAPER / "4.1_ke10k.toml"), fmu=fmu).metrics
     assert m["stable"]
-    # equations.md §7 gives 1.0505 / 0.1652 N on the 1 ms control samples (as ours; its old 1.052 /
+    # docs/equations.md §7 gives 1.0505 / 0.1652 N on the 1 ms control samples (as ours; its old 1.052 /
     # 0.162 were taken on the plant's 0.1 ms grid, docs/reproduction.md): agreement to the quoted
     # 4 decimals (rounding 5e-5 N)
     assert m["max_abs_ef"] == pytest.approx(1.0505, abs=5e-5)
@@ -76,7 +76,7 @@ def test_paper_gains_diverge_at_1ms_and_are_caught(fmu):
     r = run_scenario(s, fmu=fmu)
     m = r.metrics
     assert not m["stable"]
-    # equations.md §6: diverges within about 3 ms; caught within a few samples
+    # docs/equations.md §6: diverges within about 3 ms; caught within a few samples
     assert m["t_fail"] <= 0.005
     assert "exceeds" in m["reason"] or "non-finite" in m["reason"]
     # everything up to the failure is kept, the failing sample included

@@ -85,7 +85,8 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
     wheels = tmp_path / "wheels"
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)])
     (wheel,) = wheels.glob("fatcosim-*.whl")
-    # every file of plant_src/ and scenarios/ (tables beside the scenarios too), and docs/plant.md
+    # every file of plant_src/ and scenarios/ (tables beside the scenarios too), docs/plant.md and
+    # docs/equations.md
     import zipfile
     with zipfile.ZipFile(wheel) as zf:
         shipped = {n for n in zf.namelist() if n.startswith("fatcosim/data/")}
@@ -94,6 +95,8 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
                  for p in (ROOT / top).rglob("*") if p.is_file() and "__pycache__" not in p.parts}
         assert files <= shipped, files - shipped
     assert "fatcosim/data/docs/plant.md" in shipped
+    # docs/equations.md, which the shipped scenarios, the CLI help and the reports cite (issue 23)
+    assert "fatcosim/data/docs/equations.md" in shipped
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     py = env_dir / "bin" / "python"

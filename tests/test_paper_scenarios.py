@@ -2,7 +2,7 @@
 
 No simulation: every file loads, its profiles evaluate to the paper's formulas
 (written out here independently of the files), and its gains and Q tables are the
-ones of equations.md §6 (1 ms set) or of the paper's (59) and per-case tables.
+ones of docs/equations.md §6 (1 ms set) or of the paper's (59) and per-case tables.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from fatcosim.scenario.schema import Scenario, load_scenario
 REPO = Path(__file__).resolve().parents[1]
 ONE_MS = REPO / "scenarios" / "paper"
 PAPER = REPO / "scenarios" / "paper-gains"
-# the paper's gains with T_F = 1 s, the T_F of equations.md §7's paper-gain column
+# the paper's gains with T_F = 1 s, the T_F of docs/equations.md §7's paper-gain column
 PAPER_TF1 = REPO / "scenarios" / "paper-gains-TF1"
 
 SWEEP = ("20", "50", "60", "80", "100", "120")
@@ -161,7 +161,7 @@ CASES = {
     "4.1_ke40k_at_1ms": (xe_60, const(40000.0), fd_const, "constant_stiffness", 50000.0, 11, None),
 }
 
-# equations.md §7: (max, rms) of e_f; None where it gives none. The 1 ms figures are taken on the
+# docs/equations.md §7: (max, rms) of e_f; None where it gives none. The 1 ms figures are taken on the
 # 1 ms control samples, T_F = 2 s; 4.4_robust4_nb3 chatters and is quoted to 2 decimals.
 EXPECTED_1MS = {
     "4.1_ke40k": (0.0920, 0.0591), "4.1_ke10k": (1.0505, 0.1652),
@@ -187,7 +187,7 @@ EXPECTED_TF1 = {
     "4.4_norobust_nb3": (0.323, None),
 }
 
-# equations.md §6, before the k'_e / 50000 scaling.
+# docs/equations.md §6, before the k'_e / 50000 scaling.
 Q_1MS = {"Q1": 30.0, "Q2": 0.3, "Q3": 3.0, "Q4": 0.3, "Q6": 0.3, "Q6v": 0.3, "Q7v": 0.3}
 # The paper's Q^-1 tables (Sec. 4.1, 4.2.1, 4.2.3, 4.2.4); the sweep and 4.3 take 4.1's
 # k_e = 40000 table, Case 2 and 4.4 take Case 1's.

@@ -1,4 +1,4 @@
-"""Physics of the plant FMU against hand-derived formulas (equations.md section 2).
+"""Physics of the plant FMU against hand-derived formulas (docs/equations.md section 2).
 
 M, G, J and the potential energy are written out here from the parameters,
 independently of the C code.

@@ -84,7 +84,7 @@ def test_notes_list_the_differing_rows(paper_report):
 
 
 def test_every_paper_case_with_an_independent_figure_agrees(paper_report):
-    """The 1 ms figures of equations.md §7 are taken on the same 1 ms samples as ours (issue 12)."""
+    """The 1 ms figures of docs/equations.md §7 are taken on the same 1 ms samples as ours (issue 12)."""
     out, _ = paper_report
     summary = json.loads((out / "summary.json").read_text())["scenarios"]
     with_figure = [n for n, s in summary.items() if s["metrics"].get("expected_max_abs_ef") is not None]
@@ -92,7 +92,7 @@ def test_every_paper_case_with_an_independent_figure_agrees(paper_report):
     for name in with_figure:
         assert summary[name]["verdict"].startswith("agrees"), (name, summary[name]["verdict"])
     assert summary["4.4_robust4_nb3"]["verdict"].startswith("agrees (|diff| <= 0.02 N)")
-    assert "No figure differs from equations.md §7" in (out / "report.md").read_text()
+    assert "No figure differs from docs/equations.md §7" in (out / "report.md").read_text()
 
 
 def test_paper_cases_typo_section_copied(paper_report):

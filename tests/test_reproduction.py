@@ -1,4 +1,4 @@
-"""Experiments behind docs/reproduction.md: our figures against equations.md §7 (independent implementation).
+"""Experiments behind docs/reproduction.md: our figures against docs/equations.md §7 (independent implementation).
 
 1. Every 1 ms case agrees with §7 to the digits §7 quotes (the figures are taken on the 1 ms control
    samples, as ours are).
@@ -108,7 +108,7 @@ def _figures(e_f, window):
     return float(np.max(np.abs(e_f[window]))), math.sqrt(float(np.mean(e_f[window] ** 2)))
 
 
-# §7 before its correction (equations.md history; docs/reproduction.md): max, RMS or None.
+# §7 before its correction (docs/equations.md history; docs/reproduction.md): max, RMS or None.
 OLD_FIGURES = {"4.1_ke10k": (1.052, 0.162), "4.2.2_case2_f65": (1.103, None), "4.2.4_case4": (0.050, 0.026),
                "4.3_robust3_nb3": (0.233, None), "4.4_robust4_nb3": (10.5, None)}
 

@@ -516,7 +516,7 @@ def test_scenario_from_dict_does_not_modify_input():
 
 
 def test_env_parameters_paper_table_66(tmp_path):
-    # (66), slopes corrected (equations.md §2): 40000 to 0.15 s, down to 10000 at 0.25 s,
+    # (66), slopes corrected (docs/equations.md §2): 40000 to 0.15 s, down to 10000 at 0.25 s,
     # 10000 to 0.35 s, up to 60000 at 0.45 s, then 60000.
     table = "[[0.15, 40000.0], [0.25, 10000.0], [0.35, 10000.0], [0.45, 60000.0]]"
     text = replace(MINIMAL, "offset = 40000.0", f"table = {table}")

@@ -456,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "--scheduler), each plant in a child process of its worker, and write "
                                    "OUT/report.md and OUT/report.html: the equivalents of the paper's Figs. 2-13 "
                                    "for the scenarios run, a table of max and RMS force error against the "
-                                   "paper's claims and the independent figures of equations.md §7, notes on the "
+                                   "paper's claims and the independent figures of docs/equations.md §7, notes on the "
                                    "differences, and the typo resolutions of docs/paper-cases.md. Also "
                                    "OUT/summary.json (all metrics), OUT/figures/ (PNGs and figures.json) and "
                                    "OUT/runs/<name>/ (as `fatcosim run` writes). A run that diverges is "

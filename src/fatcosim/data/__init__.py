@@ -1,9 +1,11 @@
-"""Where fatcosim's own files are: the plant sources, the shipped scenarios, the built FMUs.
+"""Where fatcosim's own files are: the plant sources, the shipped scenarios, the docs, the built FMUs.
 
 In a source checkout (an editable install, or ``src/`` on the path) these are the
-repository's ``plant_src/``, ``scenarios/`` and ``fmus/``. An installed wheel carries
-``plant_src/`` and ``scenarios/`` as package data (``fatcosim/data/plant_src``,
-``fatcosim/data/scenarios``; pyproject.toml maps the repository's top-level folders there),
+repository's ``plant_src/``, ``scenarios/``, ``docs/`` and ``fmus/``. An installed wheel carries
+``plant_src/``, ``scenarios/`` and the docs that the FMU and the shipped files cite
+(``docs/plant.md``, ``docs/equations.md``) as package data (``fatcosim/data/plant_src``,
+``fatcosim/data/scenarios``, ``fatcosim/data/docs``; pyproject.toml maps the repository's
+top-level folders there),
 and the FMUs are built into a user cache: ``$FATCOSIM_FMU_DIR`` if set, else
 ``$XDG_CACHE_HOME/fatcosim/<version>/fmus`` (``~/.cache/...`` without XDG_CACHE_HOME).
 """
@@ -13,7 +15,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["checkout_root", "plant_src_dir", "scenarios_dir", "fmu_dir", "resolve_scenario_path"]
+__all__ = ["checkout_root", "plant_src_dir", "scenarios_dir", "docs_dir", "fmu_dir", "resolve_scenario_path"]
 
 _HERE = Path(__file__).resolve().parent  # src/fatcosim/data or site-packages/fatcosim/data
 
@@ -37,6 +39,13 @@ def scenarios_dir() -> Path:
     """The shipped scenarios (``paper/``, ``paper-gains/``, ``examples/``)."""
     root = checkout_root()
     return root / "scenarios" if root is not None else _HERE / "scenarios"
+
+
+def docs_dir() -> Path:
+    """The documentation: ``<checkout>/docs``, or the packaged copy, which holds only the pages
+    the FMU and the shipped scenarios cite (``docs/plant.md``, ``docs/equations.md``)."""
+    root = checkout_root()
+    return root / "docs" if root is not None else _HERE / "docs"
 
 
 def fmu_dir() -> Path:

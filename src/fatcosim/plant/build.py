@@ -477,7 +477,7 @@ paper's (60), x_e = 0.004 sin(2 pi (t - 0.0833) / (2/3)) + 0.0375 m, k_e = 40000
 | FMI type | Co-Simulation |
 | Platform | {platform} |
 | Compiler | {compiler} |
-| Generating tool | fatcosim {version} (`python -m fatcosim.plant.build`), FMI 2.0 headers of FMPy {fmpy} |
+| Generating tool | fatcosim {version} (`fatcosim build`), FMI 2.0 headers of FMPy {fmpy} |
 | Simulation tool of the reference | FMPy {fmpy} `simulate_fmu`, step 1 ms |
 
 Input (`FingerPlant_in.csv`): the constant torques tau = G(q0) = ({tau1:.6g}, {tau2:.6g}) N.m
@@ -488,7 +488,8 @@ used: without damping (the default d_e = 0, b = 0) they make the finger bounce
 faster than the 1 ms samples resolve, and such a reference is fragile. This one
 moves by less than 3e-8 m when h_int is cut from 1e-4 to 1e-5 s.
 
-Regenerate all three files with `python -m fatcosim.plant.build --regen-reference`.
+Regenerate all three files, in a source checkout, with
+`python -m fatcosim.plant.build --regen-reference` (`fatcosim build` builds the FMU only).
 """
 
 

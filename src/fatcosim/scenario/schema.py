@@ -47,7 +47,7 @@ __all__ = [
 #: The default plant FMU (built from plant_src/ when missing or stale); ``PlantConfig.fmu`` is
 #: None when the scenario names no FMU or names exactly this path.
 DEFAULT_FMU = Path("fmus/FingerPlant.fmu")
-#: The plant's default link lengths [m] (equations.md §2), used for ``controller.kinematics``
+#: The plant's default link lengths [m] (docs/equations.md §2), used for ``controller.kinematics``
 #: when neither it nor ``plant.parameters`` gives them.
 DEFAULT_L1 = 0.045
 DEFAULT_L2 = 0.035
@@ -201,7 +201,7 @@ class PlantConfig:
 
 @dataclass(frozen=True)
 class EnvironmentConfig:
-    """The wall: location ``x_e`` [m] and stiffness ``k_e`` [N/m] (equations.md §2)."""
+    """The wall: location ``x_e`` [m] and stiffness ``k_e`` [N/m] (docs/equations.md §2)."""
 
     x_e: Profile
     k_e: Profile
@@ -209,7 +209,7 @@ class EnvironmentConfig:
 
 @dataclass(frozen=True)
 class ReferenceConfig:
-    """Desired tip position ``x_d``, ``y_d`` [m] and desired force ``f_d`` [N] (equations.md §3)."""
+    """Desired tip position ``x_d``, ``y_d`` [m] and desired force ``f_d`` [N] (docs/equations.md §3)."""
 
     x_d: Profile | Quintic
     y_d: Profile | Quintic
@@ -218,7 +218,7 @@ class ReferenceConfig:
 
 @dataclass(frozen=True)
 class AdaptationConfig:
-    """``[controller.adaptation]``: each law's Q^-1 as a scalar (equations.md §4), all >= 0.
+    """``[controller.adaptation]``: each law's Q^-1 as a scalar (docs/equations.md §4), all >= 0.
 
     ``sigma`` is the sigma-modification (32) of every law; 0 turns it off.
     ``sigma6`` is the stiffness law's own constant (the paper's sigma_k of (32)),
@@ -397,7 +397,7 @@ class Scenario:
     description, paper_claim : str
         Free text ("" when absent).
     expected_max_abs_ef, expected_rms_ef : float or None
-        The independent figures (equations.md §7) [N].
+        The independent figures (docs/equations.md §7) [N].
     expected : dict of str to float
         Any other top-level ``expected_*`` numbers, keyed by their full name.
     run, plant, environment, references, controller

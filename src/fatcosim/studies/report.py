@@ -2,7 +2,7 @@
 
 The report (``OUT/report.md``, ``OUT/report.html``) holds the equivalents of the
 paper's Figs. 2-13 for the scenarios that were run, a table of our figures
-against the paper's claims and the independent figures of equations.md §7, notes
+against the paper's claims and the independent figures of docs/equations.md §7, notes
 on the differences, and the typo resolutions of ``docs/paper-cases.md`` (copied at
 generation time). Machine-readable companions: ``OUT/summary.json`` (every run's
 metrics) and ``OUT/figures/figures.json`` (each figure's file, caption and curves).
@@ -42,7 +42,7 @@ __all__ = [
     "AGREE_TOL",
 ]
 
-#: |ours - expected| at or below which a figure "agrees" with equations.md §7 [N].
+#: |ours - expected| at or below which a figure "agrees" with docs/equations.md §7 [N].
 AGREE_TOL = 1e-3
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -156,7 +156,7 @@ def diffs(metrics: dict) -> dict:
 
 def agree_tol(metrics: dict) -> float:
     """The tolerance of "agrees" for one run [N]: the file's ``expected_tol`` (e.g. 0.005 for a figure
-    equations.md §7 quotes to two decimals), else :data:`AGREE_TOL`."""
+    docs/equations.md §7 quotes to two decimals), else :data:`AGREE_TOL`."""
     tol = metrics.get("expected_tol")
     return AGREE_TOL if tol is None else float(tol)
 
@@ -198,7 +198,7 @@ def _regime(s) -> str:
     """Gain regime from the control period (and the gains): e.g. '1 ms, 1 ms gain set'."""
     h = s.run.step
     period = f"{h * 1e3:g} ms" if h >= 1e-4 else f"{h * 1e6:g} us"
-    gains = "paper's gains (59)" if s.controller.K[0] >= 1000 else "1 ms gain set (equations.md §6)"
+    gains = "paper's gains (59)" if s.controller.K[0] >= 1000 else "1 ms gain set (docs/equations.md §6)"
     return f"h = {period}, {gains}, T_F = {s.controller.basis_period:g} s"
 
 
@@ -507,7 +507,7 @@ def _row(s, r: dict) -> str:
 
 TABLE_HEADER = ("| scenario | h [s] | max \\|e_f\\| [N], t >= t_eval | RMS e_f [N], t >= t_eval | "
                 "max \\|e_f\\| [N], whole contact | max \\|y - y_d\\| [mm] | paper claim | "
-                "independent figure max / RMS [N] (equations.md §7) | diff max / RMS [N] | verdict |\n"
+                "independent figure max / RMS [N] (docs/equations.md §7) | diff max / RMS [N] | verdict |\n"
                 "|---|---|---|---|---|---|---|---|---|---|")
 
 
@@ -557,7 +557,7 @@ def _write_report(out: Path, scenarios, results: dict, manifest: list[dict], wal
           "samples t_n = t0 + n h (every sample, also where result.csv is decimated): a peak between two control "
           "samples is not seen, as a controller sampling at 1/h does not see it either. \"agrees\" means both "
           f"our max and RMS are within {AGREE_TOL:g} N (or the file's `expected_tol`) of the independent figure "
-          "of equations.md §7 where it gives one.", "",
+          "of docs/equations.md §7 where it gives one.", "",
           TABLE_HEADER]
     for s in scenarios:
         L.append(_row(s, results[s.name]))
@@ -579,11 +579,11 @@ def _write_report(out: Path, scenarios, results: dict, manifest: list[dict], wal
         for key, exp in (("max_abs_ef", "expected_max_abs_ef"), ("rms_ef", "expected_rms_ef")):
             if d[key] is not None and abs(d[key]) > agree_tol(m):
                 differ.append(f"- `{s.name}`: {'max |e_f|' if key == 'max_abs_ef' else 'RMS e_f'} ours "
-                              f"{m[key]:.4f} N, equations.md §7 {m[exp]:g} N, diff {d[key]:+.4f} N.")
+                              f"{m[key]:.4f} N, docs/equations.md §7 {m[exp]:g} N, diff {d[key]:+.4f} N.")
         if not m.get("stable") and (m.get("expected_max_abs_ef") is not None) and not meant_to_diverge(m):
-            differ.append(f"- `{s.name}`: stopped early ({verdict(m)}), where equations.md §7 gives "
+            differ.append(f"- `{s.name}`: stopped early ({verdict(m)}), where docs/equations.md §7 gives "
                           f"{m['expected_max_abs_ef']:g} N.")
-    L += differ or [f"No figure differs from equations.md §7 by more than {AGREE_TOL:g} N (or the file's own "
+    L += differ or [f"No figure differs from docs/equations.md §7 by more than {AGREE_TOL:g} N (or the file's own "
                     "`expected_tol`)."]
     L.append("")
     repro = _docs_dir() / "reproduction.md"
@@ -609,7 +609,7 @@ def _write_report(out: Path, scenarios, results: dict, manifest: list[dict], wal
         L += ["(`docs/paper-cases.md` not found.)", ""]
     L += ["### Finger model", "",
           "The paper's finger model (its ref. [23]) is not available; ours is the 2-link planar finger of "
-          "equations.md §2 with the wall model of docs/architecture.md. Its parameters, read from the plant "
+          "docs/equations.md §2 with the wall model of docs/architecture.md. Its parameters, read from the plant "
           "FMU's modelDescription (start values; a scenario's `[plant.parameters]` overrides them):", "",
           _plant_table(fmu), ""]
     overrides = [(s.name, s.plant.parameters) for s in scenarios if s.plant.parameters]
