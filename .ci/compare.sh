@@ -21,7 +21,8 @@ if [ "$run_status" -ne 0 ]; then
     # still compare what was written: it names the scenarios that differ
 fi
 
-fatcosim compare "$out" tests/reference
+# --all: every reference must have a result (a scenario that did not run is a mismatch)
+fatcosim compare "$out" tests/reference --all
 status=$?
 elapsed=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')
 if [ "$status" -ne 0 ]; then

@@ -234,13 +234,58 @@ def test_update_rewrites_and_reports_the_change(perturbed, tmp_path, capsys):
 # --------------------------------------------------------------------------
 
 
-def test_missing_result_folder_is_a_mismatch(rerun, tmp_path):
+def test_reference_not_run_is_listed_not_failed_unless_all(rerun, tmp_path):
     ref = _refs(tmp_path, [*NAMES, "4.3_robust3"])
-    report, text = _compare(rerun, ref)
-    assert not report.ok
+    report, text = _compare(rerun, ref, diff_dir=tmp_path / "ev")
+    assert report.ok, text
+    assert report.scenarios == sorted(NAMES) and report.not_run == ["4.3_robust3"]
+    assert "note: not run (no result folder in" in text and text.rstrip().endswith("; 1 not run")
+    # --all asks for every reference: the one not run is a mismatch, as before issue 23
+    report, text = _compare(rerun, ref, diff_dir=tmp_path / "ev", require_all=True)
+    assert not report.ok and not report.not_run
     (m,) = report.failures
     assert (m.scenario, m.kind) == ("4.3_robust3", "missing")
     assert "no result" in m.message and "4.3_robust3/result.csv" in m.message
+
+
+def test_two_scenarios_run_against_all_references(rerun, tmp_path, capsys):
+    # issue 23, item 4: after running 2 scenarios, `compare RESULTS tests/reference` reported
+    # one mismatch per reference not run (18); now it judges the 2 and lists the rest
+    refs = [p.name for p in cmp._scenario_dirs(REFERENCE)]
+    assert len(refs) == 20 and set(NAMES) <= set(refs)
+    ev = tmp_path / "ev"
+    assert main(["compare", str(rerun), str(REFERENCE), "--diff-dir", str(ev)]) == 0
+    out = capsys.readouterr().out
+    assert "MISMATCH" not in out
+    assert f"compare: 2 scenarios match the references in {REFERENCE}; 18 not run" in out
+    assert main(["compare", str(rerun), str(REFERENCE), "--diff-dir", str(ev), "--all"]) == 1
+    out = capsys.readouterr().out
+    assert out.count("MISMATCH") == 18 and "18 mismatch(es) in 18 of 20 scenarios" in out
+
+
+def test_result_folder_without_result_is_a_mismatch_even_without_all(rerun, tmp_path):
+    res = _copy(rerun, tmp_path)
+    (res / NAMES[0] / "result.csv").unlink()  # the run was made, its result is not there
+    report, text = _compare(res, _refs(tmp_path), diff_dir=tmp_path / "ev")
+    (m,) = report.failures
+    assert (m.scenario, m.item) == (NAMES[0], "result") and "no result" in m.message
+    assert not report.not_run
+
+
+def test_nothing_compared_fails(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    ref = _refs(tmp_path, NAMES[:1])
+    report, text = _compare(tmp_path / "empty", ref)
+    assert not report.ok and report.not_run == [NAMES[0]]
+    assert "nothing was compared" in text
+    assert main(["compare", str(tmp_path / "empty"), str(ref)]) == 1
+
+
+def test_ci_compares_every_reference():
+    # .ci/compare.sh runs all 20 scenarios: one that did not run must still fail CI
+    script = (ROOT / ".ci" / "compare.sh").read_text()
+    (line,) = [s for s in script.splitlines() if s.startswith("fatcosim compare ")]
+    assert line.split()[-1] == "--all"
 
 
 def test_missing_signal_and_short_run_are_mismatches(rerun, tmp_path):

@@ -318,7 +318,8 @@ def _cmd_compare(args) -> int:
     if not args.reference_dir.is_dir():
         print(f"error: reference folder {args.reference_dir} does not exist", file=sys.stderr)
         return EXIT_INPUT
-    report = compare(args.result_dir, args.reference_dir, diff_dir=args.diff_dir, image_tol=args.image_tol)
+    report = compare(args.result_dir, args.reference_dir, diff_dir=args.diff_dir, image_tol=args.image_tol,
+                     require_all=args.all)
     return EXIT_OK if report.ok else EXIT_FAILED
 
 
@@ -427,16 +428,20 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.compare import IMAGE_TOL, RULES_TEXT
     c = sub.add_parser("compare", help="compare results with reference traces and figures",
                        description="For each scenario folder in REFERENCE_DIR (trace.csv, force.png, "
-                                   "position.png), compare RESULT_DIR/<name>/result.csv and its figures. "
+                                   "position.png) that has a result folder RESULT_DIR/<name>/, compare its "
+                                   "result.csv and figures; references without a result folder are listed "
+                                   "as not run and do not fail (--all: they do). "
                                    "Prints every mismatch (scenario, signal, worst deviation, its time) and "
                                    "writes the evidence (expected/actual/diff figures, overlay plots of "
                                    "mismatching signals) into --diff-dir. " + RULES_TEXT,
                        epilog="examples:\n"
                               "  fatcosim run scenarios/paper/*.toml --out results-ci --quiet\n"
                               "  fatcosim compare results-ci tests/reference\n"
-                              "  fatcosim compare results-ci tests/reference --update   # accept the new results\n\n"
-                              "exit status: 0 everything matches (or --update succeeded); 1 a mismatch "
-                              "(or a result --update could not use); 2 REFERENCE_DIR does not exist.\n"
+                              "  fatcosim compare results-ci tests/reference --update   # accept the new results\n"
+                              "  fatcosim compare results-ci tests/reference --all      # every reference must have a result\n\n"
+                              "exit status: 0 everything that was run matches (or --update succeeded); 1 a "
+                              "mismatch, nothing compared, a reference not run under --all (or a result "
+                              "--update could not use); 2 REFERENCE_DIR does not exist.\n"
                               "docs: docs/compare.md.",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     c.add_argument("result_dir", type=Path, metavar="RESULT_DIR", help="output root of `fatcosim run`")
@@ -444,6 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--update", action="store_true",
                    help="rewrite the references from RESULT_DIR (and VERSIONS.json) instead of comparing; "
                         "prints which changed and by how much")
+    c.add_argument("--all", action="store_true",
+                   help="require a result for every reference: one not run is a mismatch (CI: .ci/compare.sh)")
     c.add_argument("--diff-dir", type=Path, default=None, metavar="DIR",
                    help="where to write the evidence of mismatches (default: RESULT_DIR/_compare)")
     c.add_argument("--image-tol", type=float, default=IMAGE_TOL, metavar="T",

@@ -433,9 +433,14 @@ def _rendering_differs(reference_dir: Path) -> tuple[bool, str]:
 
 @dataclass
 class Report:
-    """What :func:`compare` found."""
+    """What :func:`compare` found.
+
+    ``scenarios``: the references compared; ``not_run``: references without a result folder,
+    not compared (unless :func:`compare` was asked for every reference).
+    """
 
     scenarios: list[str] = field(default_factory=list)
+    not_run: list[str] = field(default_factory=list)
     mismatches: list[Mismatch] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     diff_dir: Path | None = None
@@ -574,8 +579,14 @@ def _compare_metrics_only(name: str, ref_path: Path, res_folder: Path) -> list[M
 
 
 def compare(result_dir: str | Path, reference_dir: str | Path, *, diff_dir: str | Path | None = None,
-            image_tol: float = IMAGE_TOL, out: Callable[[str], None] | None = print) -> Report:
-    """Compare every scenario of ``reference_dir`` with ``result_dir/<name>/``.
+            image_tol: float = IMAGE_TOL, out: Callable[[str], None] | None = print,
+            require_all: bool = False) -> Report:
+    """Compare the scenarios of ``reference_dir`` that were run with ``result_dir/<name>/``.
+
+    A reference whose result folder ``result_dir/<name>/`` does not exist was not run: it is
+    listed as "not run" and does not fail, unless ``require_all`` (``--all``) asks for every
+    reference, when it is a mismatch. A result folder that exists but lacks what the
+    reference needs is always a mismatch, and so is a comparison that compares nothing.
 
     Prints each mismatch through ``out`` (None: silent) and writes the
     evidence (expected/actual/diff figures, overlay plots of mismatching
@@ -604,6 +615,9 @@ def compare(result_dir: str | Path, reference_dir: str | Path, *, diff_dir: str 
     _prepare_diff_dir(diff_dir)
     for ref_folder in refs:
         name = ref_folder.name
+        if not require_all and not (result_dir / name).is_dir():
+            report.not_run.append(name)
+            continue
         report.scenarios.append(name)
         evidence = diff_dir / name
         found = _compare_scenario(name, ref_folder, result_dir / name, image_tol, images_fatal, evidence)
@@ -614,8 +628,17 @@ def compare(result_dir: str | Path, reference_dir: str | Path, *, diff_dir: str 
         report.mismatches.extend(found)
         if evidence.is_dir() and not any(evidence.iterdir()):
             evidence.rmdir()
+    if not report.scenarios:
+        report.mismatches.append(Mismatch("-", "missing", "results",
+                                          f"no result folder in {result_dir} has a reference in "
+                                          f"{reference_dir}: nothing was compared"))
+        say(report.mismatches[-1].line())
+    if report.not_run:
+        report.notes.append(f"not run (no result folder in {result_dir}; --all makes them fail): "
+                            f"{', '.join(report.not_run)}")
+    ref_names = {p.name for p in refs}
     extra = sorted(p.name for p in _scenario_dirs(result_dir)
-                   if (p / "result.csv").exists() and p.name not in report.scenarios)
+                   if (p / "result.csv").exists() and p.name not in ref_names)
     if extra:
         report.notes.append(f"results without a reference (not compared): {', '.join(extra)}")
     image_only = report.mismatches and all(m.kind == "image" or m.item in FIGURES for m in report.mismatches)
@@ -625,13 +648,14 @@ def compare(result_dir: str | Path, reference_dir: str | Path, *, diff_dir: str 
     for n in report.notes:
         say(f"note: {n}")
     n_fail, n_warn = len(report.failures), len(report.warnings)
+    not_run = f"; {len(report.not_run)} not run" if report.not_run else ""
     if report.ok:
         say(f"compare: {len(report.scenarios)} scenarios match the references in {reference_dir}"
-            + (f" ({n_warn} figure warning(s))" if n_warn else ""))
+            + (f" ({n_warn} figure warning(s))" if n_warn else "") + not_run)
     else:
         say(f"compare: {n_fail} mismatch(es) in "
             f"{len({m.scenario for m in report.failures})} of {len(report.scenarios)} scenarios"
-            + (f", {n_warn} warning(s)" if n_warn else "") + f"; evidence in {diff_dir}")
+            + (f", {n_warn} warning(s)" if n_warn else "") + not_run + f"; evidence in {diff_dir}")
     if not report.mismatches:
         shutil.rmtree(diff_dir, ignore_errors=True)
     return report
