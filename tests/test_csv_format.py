@@ -1,10 +1,10 @@
 """The C result.csv formatter (engine/native/csv_format.c via fatcosim.engine.csvout).
 
-Its text must be byte-for-byte what np.savetxt(fmt="%.12g", delimiter=",") writes, i.e.
-Python's ``'%.12g' % v`` for each value. The value sets aim at the places a hand-made
+Its text must be byte-for-byte what np.savetxt(fmt="%.17g", delimiter=",") writes, i.e.
+Python's ``'%.17g' % v`` for each value (17 significant digits: lossless). The value sets aim at the places a hand-made
 digit generator goes wrong: every binary exponent (random bit patterns), decimal inputs
 (k * 10^j), exact rounding ties and their neighbours, powers of ten and their neighbours,
-the fixed/exponential boundaries (1e-4 and 1e12), integers, subnormals, the extremes, NaNs
+the fixed/exponential boundaries (1e-4 and 1e17), integers, subnormals, the extremes, NaNs
 of both signs, infinities and zeros. Each set also checks that the fast path (digit
 generator) and the snprintf fallback are both exercised where they should be, so that a
 formatter that always fell back could not pass as the fast one.
@@ -56,15 +56,19 @@ def _paths(lib, values) -> np.ndarray:
 
 
 def _check(values) -> None:
-    """format_rows of the values as one column is '%.12g' % v, line by line."""
+    """format_rows of the values as one column is '%.17g' % v, line by line, and reads back
+    as the same doubles (NaN as a NaN)."""
     values = np.asarray(values, dtype=float).ravel()
     got = csvout.format_rows(values, native=True)
     assert got.endswith("\n") or not len(values)
     lines = got.split("\n")[:-1]
-    ref = ["%.12g" % v for v in values.tolist()]
+    ref = ["%.17g" % v for v in values.tolist()]
     assert len(lines) == len(ref)
     bad = [(v, g, r) for v, g, r in zip(values.tolist(), lines, ref) if g != r]
     assert not bad, f"{len(bad)} of {len(ref)} differ, e.g. {bad[:5]}"
+    back = np.array([float(t) for t in lines])
+    same = (back.view(np.uint64) == values.view(np.uint64)) | (np.isnan(back) & np.isnan(values))
+    assert same.all(), values[~same][:5]
 
 
 def _neighbours(x: np.ndarray, ulps: int = 2) -> np.ndarray:
@@ -81,9 +85,9 @@ def test_random_bit_patterns(lib):
     rng = np.random.default_rng(20240501)
     values = rng.integers(0, 2**64, size=400_000, dtype=np.uint64, endpoint=False).view(np.float64)
     _check(values)
-    # uniform bits: decimal exponents -33..55 (binary -110..183) are 293 / 2048 = 14 % of them
+    # uniform bits: decimal exponents -28..16 (binary -93..56) are 150 / 2048 = 7.3 % of them
     fallback, fast, special = _paths(lib, values[:50_000])
-    assert 0.13 < fast / 50_000 < 0.16 and special > 0
+    assert 0.065 < fast / 50_000 < 0.08 and special > 0
 
 
 def test_log_uniform_over_all_exponents(lib):
@@ -91,10 +95,11 @@ def test_log_uniform_over_all_exponents(lib):
     mags = 10.0 ** rng.uniform(-325, 308.25, size=300_000)
     values = mags * rng.choice([-1.0, 1.0], size=mags.size)
     _check(values)
-    inner = values[(np.abs(values) > 1e-30) & (np.abs(values) < 1e50)]
+    inner = values[(np.abs(values) > 1e-27) & (np.abs(values) < 1e16)]
     fallback, fast, _ = _paths(lib, inner[:20_000])
-    # off a tie by less than the 2^-12 bound: about 1 value in 2,000
-    assert fallback < 40 and fast > 19_900
+    # inside the covered decades only a near tie after two roundings (within 2^-40, below
+    # 1e-6) falls back: none of these
+    assert fallback == 0 and fast == 20_000
 
 
 def test_decimal_inputs(lib):
@@ -108,35 +113,36 @@ def test_decimal_inputs(lib):
 
 
 def test_rounding_ties_and_their_neighbours(lib):
-    """Near ties: the decimal midpoint of two 12-digit neighbours, rounded to double, +-2 ulps.
-    Exact ties (a double exactly halfway, rounded half to even) at exponents -6..17."""
+    """Near ties: the decimal midpoint of two 17-digit neighbours, rounded to double, +-2 ulps.
+    Exact ties (a double exactly halfway, rounded half to even) at exponents -6..15."""
     rng = np.random.default_rng(11)
-    digits = rng.integers(10**11, 10**12, size=40_000)
+    digits = rng.integers(10**16, 10**17, size=40_000)
     exps = rng.integers(-30, 50, size=digits.size)
-    mid = np.array([float(Decimal(int(d) * 10 + 5).scaleb(int(e) - 12)) for d, e in zip(digits, exps)])
+    mid = np.array([float(Decimal(int(d) * 10 + 5).scaleb(int(e) - 17)) for d, e in zip(digits, exps)])
     near = _neighbours(mid)
     _check(near)
     _check(-near)
-    # 2 ulps of the double are far less than the 2^-12 margin: every one falls back
-    assert _paths(lib, near[:5_000])[FAST] == 0
+    # from 1e-6 to 1e17 the product by 10^k is exact (no margin): all of them take the fast path
+    covered = near[(near >= 1e-6) & (near < 1e16)]
+    assert len(covered) > 10_000 and _paths(lib, covered[:5_000])[FAST] == 5_000
 
     ties = []
-    for e in range(-6, 12):  # x = m 2^-(k+1), m odd: x 10^k = m 5^k / 2 (k = 11 - e)
-        k = 11 - e
-        lo, hi = math.ceil(10**e * 2**(k + 1)), math.floor(10**(e + 1) * 2**(k + 1))
+    for e in range(-6, 16):  # x = m 2^-(k+1), m odd: x 10^k = m 5^k / 2 (k = 16 - e)
+        k = 16 - e
+        lo = math.ceil(10**e * 2**(k + 1))
+        hi = min(math.floor(10**(e + 1) * 2**(k + 1)), 2**53)
         m = rng.integers(lo, hi, size=200) | 1 if hi - lo > 400 else np.arange(lo | 1, hi, 2)
-        ties += [math.ldexp(int(mi), -(k + 1)) for mi in m if 10**e <= math.ldexp(int(mi), -(k + 1))]
-    for j in range(1, 7):  # integers (2n + 1) 5^j 2^(j-1): x 10^-j = n + 1/2
-        n = rng.integers(10**11, 10**12, size=200)
-        ties += [float((2 * int(v) + 1) * 5**j * 2**(j - 1)) for v in n if (2 * int(v) + 1) * 5**j < 2**53]
+        ties += [math.ldexp(int(mi), -(k + 1)) for mi in m
+                 if 10**e <= math.ldexp(int(mi), -(k + 1)) < 10**(e + 1)]
     ties = np.array(ties)
     assert len(ties) > 2_000
-    # they are exact ties: the 13th significant digit is a 5 and nothing follows
+    # they are exact ties: the 18th significant digit is a 5 and nothing follows
     for t in ties[::97]:
         s = format(Decimal(float(t)), "f").rstrip("0").rstrip(".").replace(".", "").lstrip("0")
-        assert len(s) == 13 and s[-1] == "5", t
+        assert len(s) == 18 and s[-1] == "5", t
     _check(_neighbours(ties, 3))
     _check(-ties)
+    assert _paths(lib, ties[:2_000])[FAST] == 2_000  # decided exactly, not by the fallback
 
 
 def test_powers_of_ten_and_boundaries(lib):
@@ -144,11 +150,10 @@ def test_powers_of_ten_and_boundaries(lib):
     values = _neighbours(np.concatenate([p, 5 * p[:-1], 2 * p[:-1]]), 3)
     _check(values)
     _check(-values)
-    # the %g switches: fixed from 1e-4, exponential from 1e12, the 12-digit carry
-    edges = [9.99999999999e-5, 9.999999999994e-5, 9.999999999995e-5, 9.999999999996e-5, 1e-4,
-             1.00000000000e-4, 0.000100000000001, 999999999999.0, 999999999999.4, 999999999999.5,
-             999999999999.6, 1e12, 1e12 + 1, 1e12 - 1, 1e11, 1e11 - 0.5, 1e11 + 0.5, 99999999999.95,
-             99999999999.949, 0.1, 0.3, 1 / 3, 2 / 3, 1e-5, 1e-33, 1e-34, 1e55, 1e56, 9.5, 0.95]
+    # the %g switches: fixed from 1e-4, exponential from 1e17, the 17-digit carry
+    edges = [1e-4, 9.9999999999999991e-5, 1.0000000000000001e-4, 1e16, 1e16 - 2, 1e16 + 2, 1e17,
+             1e17 - 16, 1e17 + 16, 99999999999999999.0, 9999999999999998.0, 1e15, 0.1, 0.3, 1 / 3,
+             2 / 3, 1e-5, 1e-6, 1e-28, 1e-29, 1e55, 1e56, 9.5, 0.95, 123456789012345678.0]
     _check(_neighbours(np.array(edges), 4))
     # exact powers of ten take the fast path (they are common in result.csv: 0.001, 1, 10, 100)
     assert _paths(lib, [1.0, 10.0, 100.0, 1e11, 1e-3])[FAST] == 5
@@ -172,35 +177,38 @@ def test_integers_and_specials(lib):
 
 
 def _near_tie(x: float, e: int) -> bool:
-    """x 10^(11 - e), exactly, is within 2^-11 of a half-integer: the C code's bound for its
-    computed value (2^-12) plus the computation's error (below 2^-12)."""
+    """x 10^(16 - e), exactly, is within 2^-39 of a half-integer: the C code's margin for its
+    computed value (2^-40) plus the computation's error (below 2^-41); or k = 16 - e outside
+    0..44, which the generator leaves to snprintf."""
+    if not 0 <= 16 - e <= 44:
+        return True
     with localcontext() as ctx:
         ctx.prec = 1200
-        y = Decimal(x).scaleb(11 - e)
-        return abs(y - y.to_integral_value(ROUND_FLOOR) - Decimal("0.5")) < Decimal(2) ** -11
+        y = Decimal(x).scaleb(16 - e)
+        return abs(y - y.to_integral_value(ROUND_FLOOR) - Decimal("0.5")) < Decimal(2) ** -39
 
 
 def test_the_search_from_a_wrong_exponent(lib):
-    """The digit search gives %.12g's digits from two decades off either way, or declines.
+    """The digit search gives %.17g's digits from two decades off either way, or declines.
 
     Its estimate is nearly always right, so format_rows alone rarely takes the other
-    branches: the carry to 10^11 when starting a decade too high (x just below a power of
-    ten, 1 - 1e-12 say, is 0.999999999999, not 1), the moves up and down."""
+    branches: the carry to 10^16 when starting a decade too high (exact powers of ten), the
+    moves up and down."""
     rng = np.random.default_rng(13)
-    p = 10.0 ** rng.integers(-30, 50, size=3_000)
-    below = p * (1 - rng.integers(1, 60, size=p.size) * 1e-13)  # 12th and 13th digit 9s
-    values = np.concatenate([below, p, np.nextafter(p, 0), p * (1 + 4e-12),
-                             10.0 ** rng.uniform(-30, 50, size=3_000)])
+    p = 10.0 ** rng.integers(-26, 15, size=3_000)
+    below = p * (1 - rng.integers(1, 60, size=p.size) * 1e-16)  # 16th and 17th digit 9s
+    values = np.concatenate([below, p, np.nextafter(p, 0), p * (1 + 4e-16),
+                             10.0 ** rng.uniform(-26, 15, size=3_000)])
     d, e = ctypes.c_int64(), ctypes.c_int()
     decided = 0
     for v in values.tolist():
-        mant, exp = ("%.11e" % v).split("e")
+        mant, exp = ("%.16e" % v).split("e")
         want = (int(mant.replace(".", "")), int(exp))
         for start in range(want[1] - 2, want[1] + 3):
             if lib.fc_digits(v, start, ctypes.byref(d), ctypes.byref(e)):
                 assert (d.value, e.value) == want, (v, start)
                 decided += 1
-            else:  # only for a near tie on the way (1 - 5.5e-12 = 0.9999999999945 from any start)
+            else:  # only for a near tie on the way, or a decade the generator does not cover
                 on_the_way = range(min(start, want[1]) - 1, max(start, want[1]) + 2)
                 assert any(_near_tie(v, k) for k in on_the_way), (v, start)
     assert decided > 0.95 * 5 * len(values)
@@ -209,7 +217,7 @@ def test_the_search_from_a_wrong_exponent(lib):
 
 def _savetxt(table) -> str:
     buf = io.StringIO()
-    np.savetxt(buf, table, delimiter=",", fmt="%.12g")
+    np.savetxt(buf, table, delimiter=",", fmt="%.17g")
     return buf.getvalue()
 
 
@@ -263,7 +271,7 @@ def test_write_csv_matches_savetxt(lib, tmp_path):
     write_csv(tmp_path / "new.csv", cols, every=10, quoted=True)
     data = np.column_stack(list(cols.values()))[list(range(0, 1001, 10))]
     np.savetxt(tmp_path / "old.csv", data, delimiter=",", header='"time","f_e","e_y"', comments="",
-               fmt="%.12g")
+               fmt="%.17g")
     assert (tmp_path / "new.csv").read_bytes() == (tmp_path / "old.csv").read_bytes()
 
 

@@ -1,12 +1,14 @@
-"""result.csv's rows as text, formatted in C: what ``np.savetxt(fmt="%.12g", delimiter=",")`` writes.
+"""result.csv's rows as text, formatted in C: what ``np.savetxt(fmt="%.17g", delimiter=",")`` writes.
 
-Every value of result.csv is written as Python's ``'%.12g' % v``, comma-separated, a
-line per row. ``np.savetxt`` does that one Python ``%`` per row: about 7 us for a row of
-28 columns, more than a co-simulation step. `format_rows` does the same in C
-(``native/csv_format.c``, library ``fat_csv`` of `fatcosim.native`, built on first use
-and cached): a digit generator proved to round correctly, with ``snprintf`` for the rare
-values it cannot decide (see the C file), so the text is byte-for-byte the same
-(``tests/test_csv_format.py``). ``benchmarks/bench_csv.py`` measures both.
+Every value of result.csv is written as Python's ``'%.17g' % v``, comma-separated, a
+line per row: 17 significant digits, so that every value reads back as the same double
+(the run's metrics can be recomputed from the file exactly). ``np.savetxt`` does that one
+Python ``%`` per row: 15 times the C formatter's cost for a row of 28 columns, more than
+a co-simulation step. `format_rows` does the same in C (``native/csv_format.c``, library
+``fat_csv`` of `fatcosim.native`, built on first use and cached): a digit generator proved
+to round correctly, with ``snprintf`` for the rare values it cannot decide (see the C
+file), so the text is byte-for-byte the same (``tests/test_csv_format.py``).
+``benchmarks/bench_csv.py`` measures them side by side (docs/performance.md).
 
 Without a C compiler (or when the build fails) the same text comes from Python's ``%``
 (`format_rows_python`), after one RuntimeWarning per process.
@@ -32,9 +34,9 @@ __all__ = ["CSV_FORMAT", "FormatterUnavailable", "format_rows", "format_rows_pyt
            "load_formatter", "open_csv", "write_rows", "write_text"]
 
 #: Number format of result.csv (the C formatter writes exactly this).
-CSV_FORMAT = "%.12g"
+CSV_FORMAT = "%.17g"
 
-#: Rows formatted per foreign call by `write_rows` (a buffer of 24 bytes a value).
+#: Rows formatted per foreign call by `write_rows` (a buffer of 32 bytes a value).
 BLOCK = 4096
 #: Rows per ``str`` when `write_rows` writes to a text file: a str of 4096 rows (1.6 MB) costs
 #: more to make and encode than 16 of 256 rows (measured 1.6 against 1.2 us a row).
@@ -117,8 +119,8 @@ def _format_native(fn, table: np.ndarray) -> str:
 def format_rows(table, native: bool | None = None) -> str:
     """The rows of ``table`` (2-D, or 1-D as one column) as result.csv's lines, ``\\n``-ended.
 
-    Each value is ``'%.12g' % v`` (``nan`` for any NaN, ``-0`` for negative zero, ``inf``),
-    joined by ``,``: the text ``np.savetxt(f, table, delimiter=",", fmt="%.12g")`` writes.
+    Each value is ``'%.17g' % v`` (``nan`` for any NaN, ``-0`` for negative zero, ``inf``),
+    joined by ``,``: the text ``np.savetxt(f, table, delimiter=",", fmt="%.17g")`` writes.
 
     ``native``: True to require the C formatter (`FormatterUnavailable` if it is not there),
     False for Python's, None (default) for C when available, else Python after one

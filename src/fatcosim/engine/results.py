@@ -130,8 +130,8 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], *, every: int = 
             idx = np.append(idx, len(data) - 1)
         data = data[idx]
     header = ",".join(f'"{n}"' if quoted else n for n in names)
-    # the text np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.12g")
-    # writes, formatted in C (csvout)
+    # the text np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.17g")
+    # writes (lossless: every value reads back exactly), formatted in C (csvout)
     with open_csv(path) as f:
         if header:
             write_text(f, header + "\n")

@@ -1,21 +1,20 @@
-/* result.csv's numbers, fast: '%.12g' of each double, byte-identical to Python's
- * '%.12g' % v (what numpy.savetxt(fmt="%.12g") writes), at a fraction of snprintf's cost.
+/* result.csv's numbers, fast and lossless: '%.17g' of each double, byte-identical to
+ * Python's '%.17g' % v, at a fraction of snprintf's cost. 17 significant digits name every
+ * double exactly: float(text) gives the value back, bit for bit.
  *
  * Python and glibc both print the correctly rounded decimal (round half to even on an exact
  * tie); they differ only for a NaN with the sign bit set, which glibc prints "-nan" and
  * Python "nan". So the output is specified by the exact value of the double, and this file
  * produces it in two ways:
  *
- * - the digit generator (fast12): 12 significant digits from one or two floating-point
- *   operations with exact powers of ten and a proof that the rounding is the correct one,
- *   written in %g's layout by hand;
- * - snprintf("%.12g") for every value where that proof does not hold (near a rounding tie,
- *   decimal exponents outside [-33, 55], subnormals, a compiler without strict double
- *   evaluation). Fallbacks are rare (about 1 value in 2,000 of random digits, 3 of the
- *   16,828 values of a paper run's result.csv; see fc_path), so their 0.3 us do not matter.
+ * - the digit generator (fast17): 17 significant digits from an exact product by a power of
+ *   ten (Dekker's two-product), rounded exactly, written in %g's layout by hand;
+ * - snprintf("%.17g") for every value the generator does not cover (decimal exponents
+ *   outside [-28, 16], subnormals, a near tie after two roundings, a compiler without strict
+ *   double evaluation). On result.csv's values these are rare (see fc_path and
+ *   tests/test_csv_format.py), so their ~0.3 us do not matter.
  *
- * No state: the two lookup tables are read-only. */
-
+ * No state: the lookup tables are read-only. */
 #include <float.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -44,84 +43,114 @@
 
 /* ---- The digit generator --------------------------------------------------------------
  *
- * round() is to the nearest integer, ties to even. Let X > 0 be a normal double. Its %.12g digits are D = round(X * 10^(11 - E)) with E the
- * decimal exponent floor(log10 X), so that 10^11 <= D <= 10^12; D = 10^12 (X rounds up to
- * the next power of ten) is written as 10^11 with exponent E + 1. Define
- *     F(e) = round(X * 10^(11 - e)),   non-increasing in e.
- * Then the answer is (F(e), e) for the smallest e with F(e) < 10^12:
- *   - for e <= E - 1, X * 10^(11 - e) >= 10 * 10^11, so F(e) >= 10^12;
- *   - if F(E) < 10^12 the answer is (F(E), E);
- *   - else X * 10^(11 - E) >= 10^12 - 1/2, so X * 10^(10 - E) >= 10^11 - 1/20 (and < 10^11),
- *     F(E + 1) = 10^11, and (10^11, E + 1) is the answer.
+ * round() is to the nearest integer, ties to even. Let X > 0 be a normal double. Its %.17g
+ * digits are D = round(X * 10^(16 - E)) with E the decimal exponent floor(log10 X), so that
+ * 10^16 <= D <= 10^17; D = 10^17 (X rounds up to the next power of ten) is written as 10^16
+ * with exponent E + 1. Define F(e) = round(X * 10^(16 - e)), non-increasing in e. Then the
+ * answer is (F(e), e) for the smallest e with F(e) < 10^17:
+ *   - for e <= E - 1, X * 10^(16 - e) >= 10 * 10^16, so F(e) >= 10^17;
+ *   - if F(E) < 10^17 the answer is (F(E), E);
+ *   - else X * 10^(16 - E) >= 10^17 - 1/2, so X * 10^(15 - E) >= 10^16 - 1/20 (and < 10^16),
+ *     F(E + 1) = 10^16, and (10^16, E + 1) is the answer.
  * The search starts at an estimate of E and moves by one:
- *   - F(e) >= 10^12: e is too small, e + 1;
- *   - F(e) < 10^11: then X * 10^(11 - e) < 10^11 - 1/2, so F(e - 1) < 10^12 - 5: e - 1;
- *   - 10^11 < F(e) < 10^12: then X * 10^(12 - e) >= 10^12 + 5, F(e - 1) >= 10^12: done;
- *   - F(e) = 10^11: F(e - 1) decides: if it is < 10^12, (F(e - 1), e - 1) is the answer
- *     (and F(e - 1) >= 10^12 - 5), else (10^11, e). Known to be >= 10^12 if we came up.
- * The moves never reverse: after F(e) >= 10^12, X * 10^(10 - e) >= 10^11 - 1/20, so
- * F(e + 1) >= 10^11; after F(e) < 10^11, F(e - 1) < 10^12 (above). The code returns 0
+ *   - F(e) >= 10^17: e is too small, e + 1;
+ *   - F(e) < 10^16: then X * 10^(16 - e) < 10^16 - 1/2, so F(e - 1) < 10^17 - 5: e - 1;
+ *   - 10^16 < F(e) < 10^17: then X * 10^(17 - e) >= 10^17 + 5, F(e - 1) >= 10^17: done;
+ *   - F(e) = 10^16: F(e - 1) decides: if it is < 10^17, (F(e - 1), e - 1) is the answer,
+ *     else (10^16, e). Known to be >= 10^17 if we came up.
+ * The moves never reverse: after F(e) >= 10^17, X * 10^(15 - e) >= 10^16 - 1/20, so
+ * F(e + 1) >= 10^16; after F(e) < 10^16, F(e - 1) < 10^17 (above). The code returns 0
  * (snprintf) if they did, or after four steps: the estimate is within one of the answer,
  * and a start two off either way still ends in four (tests/test_csv_format.py tries both).
  *
- * Computing F(e) exactly. Let k = 11 - e and Y = X * 10^k (exact, real). The powers
- * 10^0 .. 10^22 are exact doubles (5^22 < 2^53). For |k| <= 22 the program computes
- * y = fl(X * 10^k) (k >= 0) or fl(X / 10^-k) (k < 0), one correctly rounded operation; for
- * 22 < |k| <= 44 two of them, fl(fl(X * 10^22) * 10^(k - 22)) or the same with divisions
- * (no overflow nor underflow: the intermediate is within a factor 10^22 of Y, and the
- * search only asks for Y between about 10^9 and 10^14).
- *   - If y >= 10^12: the relative error is at most 2u + u^2 (u = 2^-53), so
- *     Y >= 10^12 (1 - 3u) > 10^12 - 1/2 and F(e) >= 10^12. Nothing else is needed.
- *   - Else y < 10^12 < 2^40, so Y < 2^40 and the last rounding errs by at most
- *     ulp/2 <= 2^-14. With two roundings the first adds its relative error u times Y,
- *     below 2^-53 * 2^40 (1 + 2^-50) ~ 2^-13: |y - Y| <= 3 * 2^-14 < 2^-12 in all cases.
- *     y's integer and fractional parts n = floor(y), f = y - n are exact (f is the low part
- *     of y's significand; for y >= 1 f - 1/2 is exact too, and for y < 1 only n = 0 < 10^11
- *     matters). If |f - 1/2| >= 2^-12, no half-integer lies between y and Y, so
- *     round(Y) = n + (f > 1/2) = F(e). Otherwise (an exact tie or too near one to tell,
- *     about 1 value in 2,000 of random digits) the value goes to snprintf. The bound is
- *     nearly tight: with 2^-13, two-rounding values such as 8.111417532715e+47 come out wrong.
+ * Computing F(e). Let k = 16 - e and Y = X * 10^k (exact, real); the search only needs
+ * F(e) exactly when 10^16 <= F(e) <= 10^17, and otherwise which side it is on. The powers
+ * 10^0 .. 10^22 are exact doubles (5^22 < 2^53). Dekker's two-product gives, for doubles a, b,
+ * hi = fl(a b) and lo with hi + lo = a b exactly (no overflow or underflow here: the factors
+ * are within 10^-28 .. 10^23, the products below 2^62).
+ *   - 0 <= k <= 22: (hi, lo) = two_product(X, 10^k), Y = hi + lo exactly. If hi < 2^53,
+ *     Y < 2^53 + 1 < 10^16: F(e) < 10^16. Else hi is an even integer (its ulp is >= 2) and
+ *     |lo| <= ulp(hi) / 2, so round(Y) = hi + rint(lo), rint to nearest even: on an exact tie
+ *     lo = m + 1/2 and the even one of hi + m, hi + m + 1 is hi + rint(lo). Exact, always.
+ *   - 22 < k <= 44: (h1, l1) = two_product(X, 10^22), then (hi, lo) = two_product(h1, p) with
+ *     p = 10^(k - 22), t = fl(l1 p) and s = fl(lo + t): Y = hi + lo + l1 p exactly. With
+ *     hi < 2^62, |l1 p| <= 2^-53 Y (1 + 2^-52) <= 2^9 + 1 and |lo| <= 2^9, so t errs by at most
+ *     2^-44 and s (|s| < 2^11) by at most 2^-42: |Y - (hi + s)| < 2^-41. If hi < 2^53,
+ *     Y < 2^53 + 2^10 < 10^16. Else let m = rint(s) and g = s - m (exact); if |g| <= 1/2 -
+ *     2^-40 no half-integer lies between hi + s and Y, and round(Y) = hi + m. Otherwise (a
+ *     near tie) the value goes to snprintf.
+ *   - k < 0 (X >= 10^17) or k > 44 (X < 10^-28): snprintf.
+ * In both cases hi >= 2^62 means Y > 10^17 for certain.
  * The estimate of E only has to be near: floor(log10 2^e2) from the binary exponent e2,
  * plus one if X >= 10^(that + 1) (a table of rounded powers); the search corrects it. */
 
-#define TIE_MARGIN (1.0 / 4096.0) /* 2^-12, the bound above */
-#define P12 1000000000000.0       /* 10^12 */
+#define TIE_MARGIN (1.0 / 1099511627776.0) /* 2^-40, the bound above */
+#define P17 100000000000000000ULL          /* 10^17 */
+#define P16 10000000000000000ULL           /* 10^16 */
+#define TWO53 9007199254740992.0           /* 2^53 */
+#define TWO62 4611686018427387904.0        /* 2^62 */
+#define ROUNDER 6755399441055744.0         /* 1.5 * 2^52: (s + R) - R = rint(s) for |s| < 2^51 */
 
-static double scaled(double x, int k)
+/* a = ah + al with ah, al of at most 26 significant bits each (Veltkamp), exact. */
+static void split(double a, double *ah, double *al)
+{
+    double c = 134217729.0 * a; /* 2^27 + 1 */
+    *ah = c - (c - a);
+    *al = a - *ah;
+}
+
+/* hi = fl(a b), lo = a b - hi exactly (Dekker): needs every operation rounded once to double. */
+static void two_product(double a, double b, double *hi, double *lo)
+{
+    double ah, al, bh, bl;
+    *hi = a * b;
+    split(a, &ah, &al);
+    split(b, &bh, &bl);
+    *lo = ((ah * bh - *hi) + ah * bl + al * bh) + al * bl;
+}
+
+/* F(e) into *d, exact when 10^16 <= F(e) <= 10^17; 0 when it is < 10^16 for certain, 10^17
+ * when it is > 10^17 for certain. Returns 0 where the proof does not cover it. */
+static int digits_at(double x, int e, uint64_t *d)
 {
     static const double p10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-    if (k >= 0)
-        return k <= 22 ? x * p10[k] : (x * p10[22]) * p10[k - 22];
-    k = -k;
-    return k <= 22 ? x / p10[k] : (x / p10[22]) / p10[k - 22];
-}
-
-/* F(e) into *d, or 10^12 when F(e) >= 10^12 for certain; 0 on a near tie or |k| > 44. */
-static int digits_at(double x, int e, uint64_t *d)
-{
-    double y, g;
-    int64_t n;
-    if (e < -33 || e > 55) /* |k| > 44 */
+    int k = 16 - e;
+    double hi, lo, s, m;
+    if (k < 0 || k > 44)
         return 0;
-    y = scaled(x, 11 - e);
-    if (y >= P12) {
-        *d = 1000000000000ULL;
+    if (k <= 22) {
+        two_product(x, p10[k], &hi, &lo);
+        s = lo;
+    } else {
+        double h1, l1;
+        two_product(x, p10[22], &h1, &l1);
+        two_product(h1, p10[k - 22], &hi, &lo);
+        s = lo + l1 * p10[k - 22];
+    }
+    if (hi < TWO53) {
+        *d = 0;
         return 1;
     }
-    n = (int64_t)y; /* 0 <= y < 10^12: a signed conversion is one instruction */
-    g = (y - (double)n) - 0.5;
-    /* & not &&: one predictable branch, where the signs of random digits would mispredict */
-    if ((g > -TIE_MARGIN) & (g < TIE_MARGIN))
-        return 0;
-    *d = (uint64_t)n + (g > 0.0);
+    if (hi >= TWO62) {
+        *d = P17;
+        return 1;
+    }
+    m = (s + ROUNDER) - ROUNDER;
+    if (k > 22) {
+        double g = s - m;
+        /* & not &&: one predictable branch */
+        if ((g > 0.5 - TIE_MARGIN) | (g < -0.5 + TIE_MARGIN))
+            return 0;
+    }
+    *d = (uint64_t)hi + (uint64_t)(int64_t)m; /* hi < 2^62 is an integer; m may be negative */
     return 1;
 }
 
-/* The search above from e: the 12 digits D (10^11 <= D < 10^12) and decimal exponent of
- * x > 0 (normal); 0 if the proof does not cover x (a near tie, |k| > 44) or the start was
- * too far off (more than two from the answer). */
+/* The search above from e: the 17 digits D (10^16 <= D < 10^17) and decimal exponent of
+ * x > 0 (normal); 0 if the proof does not cover x or the start was too far off (more than
+ * two from the answer). */
 static int search(double x, int e, uint64_t *digits, int *exponent)
 {
     int step, came_up = 0, came_down = 0;
@@ -129,24 +158,24 @@ static int search(double x, int e, uint64_t *digits, int *exponent)
     for (step = 0; step < 4; step++) {
         if (!digits_at(x, e, &d))
             return 0;
-        if (d >= 1000000000000ULL) {
+        if (d >= P17) {
             if (came_down)
                 return 0; /* cannot happen (see above); keeps the loop honest */
             e++;
             came_up = 1;
             continue;
         }
-        if (d < 100000000000ULL) {
+        if (d < P16) {
             if (came_up)
                 return 0; /* cannot happen either */
             e--;
             came_down = 1;
             continue;
         }
-        if (d == 100000000000ULL && !came_up) {
+        if (d == P16 && !came_up) {
             if (!digits_at(x, e - 1, &d2))
                 return 0;
-            if (d2 < 1000000000000ULL) {
+            if (d2 < P17) {
                 d = d2;
                 e--;
             }
@@ -160,7 +189,7 @@ static int search(double x, int e, uint64_t *digits, int *exponent)
 
 /* The digits and exponent of x > 0 (normal, ``bits`` its bits) by the search from an
  * estimate; 0 if the proof does not cover x. */
-static int fast12(double x, uint64_t bits, uint64_t *digits, int *exponent)
+static int fast17(double x, uint64_t bits, uint64_t *digits, int *exponent)
 {
     /* 10^-33 .. 10^56 rounded to double: only for the estimate, so inexact ones are harmless */
     static const double ten[90] = {
@@ -191,8 +220,8 @@ static int fast12(double x, uint64_t bits, uint64_t *digits, int *exponent)
 }
 
 /* ---- Layout ---------------------------------------------------------------------------
- * %g with precision P = 12 and decimal exponent E of the rounded value: fixed notation when
- * -4 <= E < 12, else d.ddde+XX (at least two exponent digits); trailing zeros of the
+ * %g with precision P = 17 and decimal exponent E of the rounded value: fixed notation when
+ * -4 <= E < 17, else d.ddde+XX (at least two exponent digits); trailing zeros of the
  * fraction and a bare '.' are dropped. */
 
 /* The digits as bytes, without a division nor a table: the "SWAR" way (several small
@@ -200,9 +229,9 @@ static int fast12(double x, uint64_t bits, uint64_t *digits, int *exponent)
  * is split into v / 100 and v % 100 by (v * 10486) >> 20, exact for v < 43,699; a lane
  * holding v < 100 into v / 10 and v % 10 by (v * 103) >> 10, exact for v < 179. No lane's
  * product reaches the next lane (10^4 * 10486 < 2^27 in 32-bit lanes, 100 * 103 < 2^14 in
- * 16-bit ones), and the masks drop the bits that the next lane's product shifts into a lane. The result holds one digit
- * (0..9) per byte, the first digit in the lowest byte: in memory order on a little-endian
- * machine (and byte-swapped on a big-endian one, below). */
+ * 16-bit ones), and the masks drop the bits that the next lane's product shifts into a lane.
+ * The result holds one digit (0..9) per byte, the first digit in the lowest byte: in memory
+ * order on a little-endian machine (and byte-swapped on a big-endian one, below). */
 
 /* v < 10^8 as 8 digit values (0..9), one a byte, the first in the low byte. */
 static uint64_t digits8(uint32_t v)
@@ -213,15 +242,6 @@ static uint64_t digits8(uint32_t v)
     x = q | ((x - q * 100u) << 16);                              /* 2 + 2 + 2 + 2 */
     q = ((x * 103u) >> 10) & 0x000F000F000F000FULL;              /* the tens of each */
     return q | ((x - q * 10u) << 8);                             /* 1 a byte */
-}
-
-/* v < 10^4 as 4 digit values, one a byte, the first in the low byte. */
-static uint32_t digits4(uint32_t v)
-{
-    uint32_t q = (v * 10486u) >> 20;
-    uint32_t x = q | ((v - q * 100u) << 16);
-    q = ((x * 103u) >> 10) & 0x000F000Fu;
-    return q | ((x - q * 10u) << 8);
 }
 
 /* The length in bytes of w != 0: the index of its highest nonzero byte, plus one. */
@@ -261,54 +281,46 @@ static void put_pair(char *p, uint32_t v)
     p[1] = (char)('0' + (v - t * 10u));
 }
 
-/* The value -1^neg * d * 10^(e - 11) at p, in %.12g's layout; returns the end. Writes up to
- * 17 bytes past what it keeps (fixed-size stores): the field's FC_FIELD_MAX bytes hold them.
- *
- * The 12 digits stay in two registers, lo (the first 8, as text) and hi (the last 4, then
- * '0's), and go to p by 8-byte stores only, shifted in the registers where the layout
- * needs: a 16-byte read of digits just written by narrower stores (a buffer on the stack)
- * cannot be forwarded from the store queue and waits for them, which cost about a third
- * of the time per value. */
+/* n <= 17 bytes from src to p; returns p + n. */
+static char *put_n(char *p, const char *src, int n)
+{
+    while (n-- > 0)
+        *p++ = *src++;
+    return p;
+}
+
+/* The value -1^neg * d * 10^(e - 16) at p, in %.17g's layout; returns the end. */
 static char *put_digits(char *p, uint64_t d, int e, int neg)
 {
-    uint32_t top = (uint32_t)(d / 100000000u); /* the first 4 digits, >= 1000 */
-    uint32_t w4 = digits4(top);
-    uint64_t w8 = digits8((uint32_t)(d - (uint64_t)top * 100000000u));
+    char dig[24]; /* the 17 digits as text, then room for the 8-byte stores */
+    uint32_t first = (uint32_t)(d / P16);          /* 1..9 */
+    uint64_t rest = d - (uint64_t)first * P16;     /* < 10^16 */
+    uint32_t mid = (uint32_t)(rest / 100000000u);  /* digits 2-9 */
+    uint32_t low = (uint32_t)(rest - (uint64_t)mid * 100000000u); /* digits 10-17 */
+    uint64_t wm = digits8(mid), wl = digits8(low);
     /* the significant digits: up to the last nonzero one (the first digit is nonzero) */
-    int nd = w8 ? 4 + byte_len(w8) : byte_len(w4);
-    uint64_t lo = (uint64_t)w4 | (w8 << 32) | ASCII0;
-    uint64_t hi = (w8 >> 32) | ASCII0;
+    int nd = wl ? 9 + byte_len(wl) : (wm ? 1 + byte_len(wm) : 1);
+    dig[0] = (char)('0' + first);
+    store8(dig + 1, wm | ASCII0);
+    store8(dig + 9, wl | ASCII0);
     *p = '-';
     p += neg;
-    if (e >= 0 && e < 12) { /* ddd.ddd: e + 1 integer digits */
+    if (e >= 0 && e < 17) { /* ddd.ddd: e + 1 integer digits */
         int s = e + 1;
-        store8(p, lo);
-        store8(p + 8, hi);
+        p = put_n(p, dig, s);
         if (nd <= s)
-            return p + s;
-        p[s] = '.';
-        if (s < 8) { /* the digits from s on: the 16 bytes shifted down by s */
-            store8(p + s + 1, (lo >> (8 * s)) | (hi << (64 - 8 * s)));
-            store8(p + s + 9, hi >> (8 * s));
-        } else {
-            store8(p + s + 1, hi >> (8 * (s - 8)));
-        }
-        return p + nd + 1;
+            return p;
+        *p++ = '.';
+        return put_n(p, dig + s, nd - s);
     }
     if (e < 0 && e >= -4) { /* 0.000ddd: -e - 1 zeros after the point */
         COPY(p, "0.000000", 8);
-        store8(p + 1 - e, lo);
-        store8(p + 9 - e, hi);
-        return p + 1 - e + nd;
+        return put_n(p + 1 - e, dig, nd);
     }
-    p[0] = (char)(lo & 0xff); /* d.ddde+XX */
+    *p++ = dig[0]; /* d.ddde+XX */
     if (nd > 1) {
-        p[1] = '.';
-        store8(p + 2, (lo >> 8) | (hi << 56));
-        store8(p + 10, hi >> 8);
-        p += nd + 1;
-    } else {
-        p += 1;
+        *p++ = '.';
+        p = put_n(p, dig + 1, nd - 1);
     }
     *p++ = 'e';
     *p = '+';
@@ -352,10 +364,10 @@ static char *put_value(char *p, double x)
         double ax;
         uint64_t abits = bits & ~(1ULL << 63);
         COPY(&ax, &abits, sizeof ax);
-        if (fast12(ax, abits, &d, &e))
+        if (fast17(ax, abits, &d, &e))
             return put_digits(p, d, e, neg);
     }
-    n = snprintf(p, FC_FIELD_MAX, "%.12g", x);
+    n = snprintf(p, FC_FIELD_MAX, "%.17g", x);
     return p + (n > 0 && n < FC_FIELD_MAX ? n : 0);
 }
 
@@ -399,7 +411,7 @@ API int fc_path(double x)
     if (((bits >> 52) & 0x7ff) == 0)
         return 0;
     COPY(&x, &bits, sizeof x);
-    return fast12(x, bits, &d, &e);
+    return fast17(x, bits, &d, &e);
 }
 
 API int fc_digits(double x, int e_start, int64_t *digits, int *exponent)
