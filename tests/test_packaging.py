@@ -40,6 +40,21 @@ def test_dependency_metadata():
     assert "scipy" in deps  # kept at run time: pchip profiles (issue 15) and the tuner (issue 10)
 
 
+def test_project_metadata():
+    # issue 23, item 10: who, for which system; no invented URLs
+    project = PYPROJECT["project"]
+    assert project["authors"] == [{"name": "fatcosim developers"}]
+    classifiers = project["classifiers"]
+    assert "Operating System :: POSIX :: Linux" in classifiers  # fcntl in engine/outdir.py
+    assert not [c for c in classifiers if c.startswith("License ::")]  # PEP 639: the SPDX field says it
+    for c in classifiers:  # each names a Python version the package accepts
+        if c.startswith("Programming Language :: Python :: 3."):
+            minor = int(c.rsplit(".", 1)[1])
+            assert minor >= int(project["requires-python"].split(".")[1]), c
+    assert "urls" not in project
+    assert "Linux" in (ROOT / "README.md").read_text().split("## What this is")[0]
+
+
 def test_checkout_paths():
     assert data.checkout_root() == ROOT
     assert data.plant_src_dir() == ROOT / "plant_src"
