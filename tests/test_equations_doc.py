@@ -61,7 +61,7 @@ def test_citations_point_at_the_project_file():
     # section about the design note the page was written from (report.py copies it by title).
     bad = []
     for path, text in _tracked_text_files():
-        if path == EQUATIONS:
+        if path in (EQUATIONS, Path(__file__).resolve()):  # the page, and this module's patterns
             continue
         for m in re.finditer(r"(\S*)equations\.md", text):
             if m.group(1).endswith("docs/") or m.group(1).endswith("`docs/"):
