@@ -40,6 +40,21 @@ def test_dependency_metadata():
     assert "scipy" in deps  # kept at run time: pchip profiles (issue 15) and the tuner (issue 10)
 
 
+def test_project_metadata():
+    # issue 23, item 10: who, for which system; no invented URLs
+    project = PYPROJECT["project"]
+    assert project["authors"] == [{"name": "fatcosim developers"}]
+    classifiers = project["classifiers"]
+    assert "Operating System :: POSIX :: Linux" in classifiers  # fcntl in engine/outdir.py
+    assert not [c for c in classifiers if c.startswith("License ::")]  # PEP 639: the SPDX field says it
+    for c in classifiers:  # each names a Python version the package accepts
+        if c.startswith("Programming Language :: Python :: 3."):
+            minor = int(c.rsplit(".", 1)[1])
+            assert minor >= int(project["requires-python"].split(".")[1]), c
+    assert "urls" not in project
+    assert "Linux" in (ROOT / "README.md").read_text().split("## What this is")[0]
+
+
 def test_checkout_paths():
     assert data.checkout_root() == ROOT
     assert data.plant_src_dir() == ROOT / "plant_src"
@@ -85,7 +100,8 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
     wheels = tmp_path / "wheels"
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)])
     (wheel,) = wheels.glob("fatcosim-*.whl")
-    # every file of plant_src/ and scenarios/ (tables beside the scenarios too), and docs/plant.md
+    # every file of plant_src/ and scenarios/ (tables beside the scenarios too), docs/plant.md and
+    # docs/equations.md
     import zipfile
     with zipfile.ZipFile(wheel) as zf:
         shipped = {n for n in zf.namelist() if n.startswith("fatcosim/data/")}
@@ -96,7 +112,7 @@ def test_wheel_in_a_fresh_venv_runs_from_any_directory(tmp_path):
     # every doc a command, a report or the FMU cites (issue 23: an installed report said
     # docs/reproduction.md was "not written yet")
     docs = {f"fatcosim/data/docs/{p.name}" for p in (ROOT / "docs").glob("*.md")}
-    assert "fatcosim/data/docs/plant.md" in docs and docs <= shipped, docs - shipped
+    assert {"fatcosim/data/docs/plant.md", "fatcosim/data/docs/equations.md"} <= docs <= shipped, docs - shipped
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     py = env_dir / "bin" / "python"

@@ -1,9 +1,11 @@
-"""Where fatcosim's own files are: the plant sources, the shipped scenarios, the built FMUs.
+"""Where fatcosim's own files are: the plant sources, the shipped scenarios, the docs, the built FMUs.
 
 In a source checkout (an editable install, or ``src/`` on the path) these are the
-repository's ``plant_src/``, ``scenarios/`` and ``fmus/``. An installed wheel carries
-``plant_src/`` and ``scenarios/`` as package data (``fatcosim/data/plant_src``,
-``fatcosim/data/scenarios``; pyproject.toml maps the repository's top-level folders there),
+repository's ``plant_src/``, ``scenarios/``, ``docs/`` and ``fmus/``. An installed wheel carries
+``plant_src/``, ``scenarios/`` and the docs that the FMU and the shipped files cite
+(``docs/plant.md``, ``docs/equations.md``) as package data (``fatcosim/data/plant_src``,
+``fatcosim/data/scenarios``, ``fatcosim/data/docs``; pyproject.toml maps the repository's
+top-level folders there),
 and the FMUs are built into a user cache: ``$FATCOSIM_FMU_DIR`` if set, else
 ``$XDG_CACHE_HOME/fatcosim/<version>/fmus`` (``~/.cache/...`` without XDG_CACHE_HOME).
 """
