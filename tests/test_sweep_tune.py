@@ -315,7 +315,14 @@ def test_tune_resume_after_interrupt_ends_where_an_uninterrupted_tune_does(tmp_p
     assert run_tune(resume=out, **engine_kwargs) == 0
     assert (out / "history.csv").read_text() == (ref / "history.csv").read_text()
     assert (out / "best.toml").read_text() == (ref / "best.toml").read_text()
-    assert json.loads((out / "tune.json").read_text())["complete"]
+    t_out, t_ref = (json.loads((d / "tune.json").read_text()) for d in (out, ref))
+    assert t_out["complete"]
+    for t in (t_out, t_ref):  # the clock (when each started, the last session's wall time), the port
+        del t["started"], t["wall_s_last_session"], t["engine"]["scheduler"]
+    assert t_out == t_ref
+    c_out, c_ref = (json.loads((d / "checkpoint.json").read_text()) for d in (out, ref))
+    assert c_out["history"] == c_ref["history"] and c_out["done"] and c_ref["done"]
+    assert not (out / "checkpoint.pkl").exists()
     assert run_tune(resume=out) == 0  # a complete tune: nothing to do
 
 

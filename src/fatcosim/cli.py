@@ -565,8 +565,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "that minimise the objective over all scenarios given; each generation is "
                                     "one batch of runs on the engine. A member that diverges, crashes or times "
                                     "out scores a penalty (1000 N and more), never stops the tune. Writes "
-                                    "DIR/history.csv (every evaluation), DIR/checkpoint.pkl (after every batch; "
-                                    "--resume DIR carries on from it), and when done DIR/best.toml (an overlay "
+                                    "DIR/history.csv (every evaluation), DIR/checkpoint.json (after every batch, "
+                                    "plain data; --resume DIR replays and verifies it), and when done DIR/best.toml (an overlay "
                                     "of dotted keys for --params), DIR/convergence.png, DIR/<scenario>_force.png "
                                     "(before/after) and DIR/tune.json (written last). The same seed and budget "
                                     "give the same result. See docs/tuning.md.",
@@ -598,8 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
     _out_option(tu, "tune", "folder")
     tu.add_argument("--resume", type=Path, default=None, metavar="DIR",
-                    help="carry on an interrupted tune from DIR/checkpoint.pkl (its scenarios, ranges and "
-                         "settings; only --jobs/--scheduler may change)")
+                    help="carry on an interrupted tune from DIR/checkpoint.json (its scenarios, ranges and "
+                         "settings; only --jobs/--scheduler may change); a checkpoint that does not verify, "
+                         "or an older checkpoint.pkl (never loaded), is refused (exit 2)")
     _override_options(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)

@@ -20,12 +20,21 @@ contact in the window) makes the candidate score the penalty
 so 1000 N to 2000 N: worse than any real force error, and still ranking a run
 that failed late above one that failed early.
 
-Files in ``DIR``: ``checkpoint.pkl`` and ``history.csv`` after every batch
+Files in ``DIR``: ``checkpoint.json`` and ``history.csv`` after every batch
 (atomically replaced); when the budget is spent ``best.toml``, ``convergence.png``,
-``<scenario>_force.png`` (before/after) and, last, ``tune.json``. ``--resume DIR``
-carries on from the checkpoint: the optimiser's state and numpy's random state
-are restored, so an interrupted and resumed tune ends exactly where an
-uninterrupted one does.
+``<scenario>_force.png`` (before/after) and, last, ``tune.json``.
+
+The checkpoint is plain JSON data, never code: the settings, the SHA-256 of every
+scenario file, and every evaluation (CMA-ES's unit-cube point, its values, its
+members' metrics and its objective, floats written as JSON numbers, which
+round-trip to the bit). ``--resume DIR`` replays it into a fresh CMA-ES with the
+same seed and options: generation by generation ``ask()`` must propose exactly the
+recorded points, each recorded objective must be the score of its recorded
+members, then ``tell()`` gets the recorded objectives. Since the tune is
+deterministic for a seed, the resumed tune ends exactly where an uninterrupted one
+does. A checkpoint that does not verify (edited, truncated, other settings, seed
+or scenario files) is refused with one line (exit 2); a ``checkpoint.pkl`` of an
+older fatcosim is never unpickled.
 """
 
 from __future__ import annotations
@@ -34,7 +43,8 @@ import csv
 import datetime as _dt
 import math
 import os
-import pickle
+import hashlib
+import json
 import sys
 import time
 from pathlib import Path
@@ -50,8 +60,9 @@ __all__ = ["PENALTY", "OBJECTIVES", "TuneError", "score", "run_tune", "CHECKPOIN
 #: The score of a candidate whose members all failed at t = 0 is 2 x this [N].
 PENALTY = 1000.0
 OBJECTIVES = ("worst_max_abs_ef", "mean_rms_ef")
-CHECKPOINT = "checkpoint.pkl"
-_VERSION = 1
+CHECKPOINT = "checkpoint.json"
+_OLD_CHECKPOINT = "checkpoint.pkl"  # fatcosim before checkpoint version 2: never loaded
+_VERSION = 2
 _KEPT = ("status", "reason", "max_abs_ef", "rms_ef", "max_abs_ef_contact", "max_abs_ey", "t_fail",
          "steps", "planned_steps", "t_max_abs_ef")
 
@@ -111,6 +122,129 @@ def _write_history(path: Path, keys: list[str], names: list[str], history: list[
     tmp.replace(path)
 
 
+# --------------------------------------------------------------------------- checkpoint
+
+#: What the checkpoint holds of a tune's state (the live CMA-ES object is rebuilt by replaying).
+_SAVED = ("version", "config", "inputs", "popsize", "n_gen", "generation", "history", "done", "started",
+          "command", "stop")
+
+
+def _sha256_file(path: str | Path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _sha256_data(data: dict) -> str:
+    # key order is kept (not sorted): JSON objects load in the order written, and the order of a
+    # candidate's members is the order its score was computed in
+    return hashlib.sha256(json.dumps(data).encode()).hexdigest()
+
+
+def _write_checkpoint(path: Path, state: dict) -> None:
+    """Replace ``path`` atomically with the JSON checkpoint of ``state`` and the SHA-256 of its content."""
+    data = {k: state[k] for k in _SAVED}
+    data["sha256"] = _sha256_data(data)
+    _atomic_bytes(path, (json.dumps(data, indent=1) + "\n").encode())
+
+
+def _read_checkpoint(out: Path) -> dict:
+    """The verified content of ``out/checkpoint.json`` (version and SHA-256), or a one-line TuneError.
+
+    A folder with only an older fatcosim's ``checkpoint.pkl`` is refused; the pickle is never opened.
+    """
+    path = out / CHECKPOINT
+    if not path.is_file():
+        if (out / _OLD_CHECKPOINT).exists():
+            raise TuneError(f"{out / _OLD_CHECKPOINT}: a checkpoint of an older fatcosim (pickle) is not loaded "
+                            "(a pickle can run code); start the tune again")
+        raise TuneError(f"{out}: no {CHECKPOINT} to resume from")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        msg = " ".join(str(getattr(exc, "strerror", None) or exc).split())
+        raise TuneError(f"{path}: unreadable checkpoint: {type(exc).__name__}: {msg}") from None
+    if not isinstance(data, dict):
+        raise TuneError(f"{path}: not a fatcosim tune checkpoint (no JSON object)")
+    if data.get("version") != _VERSION:
+        raise TuneError(f"{path}: checkpoint version {data.get('version')!r}, expected {_VERSION}")
+    digest = data.pop("sha256", None)
+    if digest != _sha256_data(data):
+        raise TuneError(f"{path}: the content does not match its sha256 (the file was edited or damaged)")
+    missing = [k for k in _SAVED if k not in data]
+    if missing:
+        raise TuneError(f"{path}: malformed checkpoint: no {', '.join(missing)}")
+    cfg = data["config"]
+    types = {"files": list, "params": list, "objective": str, "ey_weight": (int, float), "budget": int,
+             "seed": int, "popsize": (int, type(None)), "sigma0": (int, float), "sets": list,
+             "fmu": (str, type(None))}
+    if not isinstance(cfg, dict) or set(cfg) != set(types):
+        raise TuneError(f"{path}: malformed checkpoint: the settings are not {', '.join(types)}")
+    for k, t in types.items():
+        v = cfg[k]
+        if not isinstance(v, t) or isinstance(v, bool) or (
+                isinstance(v, list) and not all(isinstance(e, str) for e in v)):
+            raise TuneError(f"{path}: malformed checkpoint: setting {k} = {v!r}")
+    if (not cfg["files"] or cfg["objective"] not in OBJECTIVES or not isinstance(data["inputs"], dict)
+            or not isinstance(data["history"], list) or not data["history"]):
+        raise TuneError(f"{path}: malformed checkpoint: no files, objective, inputs or evaluations")
+    return data
+
+
+def _verify_inputs(path: Path, state: dict) -> None:
+    """Every scenario file of the tune still has the SHA-256 the checkpoint recorded."""
+    for f in state["config"]["files"]:
+        now = _sha256_file(f)
+        if now is None:
+            raise TuneError(f"{path}: scenario file {f} of this tune cannot be read")
+        if now != state["inputs"].get(f):
+            raise TuneError(f"{path}: scenario file {f} changed since the tune started (sha256 differs)")
+
+
+def _replay(path: Path, state: dict, es, ranges, x0_values: dict) -> None:
+    """Feed the checkpoint's generations into the fresh ``es`` (same seed and options), verifying them.
+
+    Generation by generation, ``es.ask()`` must propose exactly (to the bit) the recorded unit-cube
+    points, their values must be the recorded ones, and each recorded objective and status must be
+    the ones of its recorded members; then ``es.tell()`` gets the recorded objectives. Anything else
+    is a one-line TuneError naming the checkpoint and what did not match.
+    """
+    cfg, hist = state["config"], state["history"]
+    obj, w, pop = cfg["objective"], cfg["ey_weight"], es.popsize
+    gen = state["generation"]
+    if state["popsize"] != pop:
+        raise TuneError(f"{path}: population {state['popsize']}, but these settings give {pop}")
+    if state["n_gen"] != max(1, cfg["budget"] // pop):
+        raise TuneError(f"{path}: {state['n_gen']} planned generation(s), but the budget gives "
+                        f"{max(1, cfg['budget'] // pop)}")
+    if not (isinstance(gen, int) and 0 <= gen <= state["n_gen"]) or len(hist) != 1 + gen * pop:
+        raise TuneError(f"{path}: {len(hist)} evaluation(s) recorded, but generation {gen} of population "
+                        f"{pop} needs {1 + gen * pop if isinstance(gen, int) else '?'} (truncated or edited)")
+    for i, h in enumerate(hist):
+        batch = 0 if i == 0 else 1 + (i - 1) // pop
+        if h["evaluation"] != i or h["batch"] != batch:
+            raise TuneError(f"{path}: evaluation {i}: recorded as evaluation {h['evaluation']} of batch "
+                            f"{h['batch']}, expected batch {batch}")
+        members = list(h["members"].values())
+        if h["objective"] != score(members, obj, w) or h["status"] != _worst(h["members"]):
+            raise TuneError(f"{path}: evaluation {i}: the objective or status is not the one of its members")
+    if hist[0]["values"] != x0_values:
+        raise TuneError(f"{path}: evaluation 0: its values are not the first scenario's own values "
+                        f"({x0_values})")
+    for g in range(1, gen + 1):
+        if es.stop():
+            raise TuneError(f"{path}: generation {g}: recorded, but CMA-ES with these settings stops before it")
+        X = es.ask()
+        rec = hist[1 + (g - 1) * pop:1 + g * pop]
+        for x, h in zip(X, rec):
+            values = {r.key: r.value(u) for r, u in zip(ranges, x)}
+            if [float(u) for u in x] != h["point"] or values != h["values"]:
+                raise TuneError(f"{path}: evaluation {h['evaluation']}: not the point CMA-ES proposes with seed "
+                                f"{cfg['seed']} and these settings (the file was edited, or the settings differ)")
+        es.tell(X, [h["objective"] for h in rec])
+
+
 # --------------------------------------------------------------------------- evaluation
 
 
@@ -157,14 +291,18 @@ def _best(history: list[dict]) -> dict:
     return min(history[1:] or history, key=lambda h: h["objective"])
 
 
-def _record(history, index, batch, values, members, objective, ey_weight):
-    worst = "complete"
+def _worst(members: dict) -> str:
+    """The first member's status that is not "complete", or "complete"."""
     for m in members.values():
         if m["status"] != "complete":
-            worst = m["status"]
-            break
+            return m["status"]
+    return "complete"
+
+
+def _record(history, index, batch, values, members, objective, ey_weight, point=None):
     h = {"evaluation": index, "batch": batch, "values": dict(values), "members": members,
-         "objective": score(list(members.values()), objective, ey_weight), "status": worst}
+         "objective": score(list(members.values()), objective, ey_weight), "status": _worst(members),
+         "point": None if point is None else [float(u) for u in point]}
     history.append(h)
     return h
 
@@ -268,18 +406,12 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
     try:
         if resume is not None:
             out = Path(resume)
-            try:
-                state = pickle.loads((out / CHECKPOINT).read_bytes())
-            except FileNotFoundError:
-                raise TuneError(f"{out}: no {CHECKPOINT} to resume from") from None
-            except Exception as exc:
-                raise TuneError(f"{out / CHECKPOINT}: unreadable checkpoint: {type(exc).__name__}: {exc}") from None
-            if state.get("version") != _VERSION:
-                raise TuneError(f"{out / CHECKPOINT}: checkpoint version {state.get('version')}, expected {_VERSION}")
+            state = _read_checkpoint(out)
             cfg = state["config"]
             if state.get("done"):
                 print(f"{out}: this tune is already complete (tune.json); nothing to resume", file=stream)
                 return EXIT_OK
+            _verify_inputs(out / CHECKPOINT, state)
         else:
             if not files:
                 raise TuneError("no scenario files given")
@@ -327,6 +459,20 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         bad = [s for s in probe if isinstance(s, Exception)]
         if bad:
             raise TuneError(str(bad[0]))
+        # a fresh CMA-ES with the tune's seed and options; a resumed tune replays its checkpoint into it
+        np.random.seed(cfg["seed"] + 1)
+        x0 = [min(0.999, max(0.001, r.unit(x0_values[r.key]))) for r in ranges]
+        opts = {"bounds": [0.0, 1.0], "seed": cfg["seed"] + 1, "verbose": -9, "verb_log": 0,
+                "verb_disp": 0, "verb_filenameprefix": str(Path(out) / "cma_"), "maxfevals": 10 ** 9}
+        if cfg["popsize"]:
+            opts["popsize"] = cfg["popsize"]
+        es = cma.CMAEvolutionStrategy(x0, cfg["sigma0"], opts)
+        if state is not None:
+            try:
+                _replay(out / CHECKPOINT, state, es, ranges, x0_values)
+            except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+                raise TuneError(f"{out / CHECKPOINT}: malformed checkpoint: {type(exc).__name__}: {exc}") from None
+            state["es"] = es
     except (TuneError, SpaceError, SweepError) as exc:
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
@@ -350,7 +496,7 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         return EXIT_INPUT
 
     def save_checkpoint(st):
-        _atomic_bytes(out / CHECKPOINT, pickle.dumps(st, protocol=pickle.HIGHEST_PROTOCOL))
+        _write_checkpoint(out / CHECKPOINT, st)
         _write_history(out / "history.csv", keys, names, st["history"])
 
     engine_info: dict = {}
@@ -358,13 +504,6 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
         with Engine(jobs=jobs, scheduler=scheduler) as engine:
             engine_info = dict(engine.info)
             if state is None:
-                np.random.seed(cfg["seed"] + 1)
-                x0 = [min(0.999, max(0.001, r.unit(x0_values[r.key]))) for r in ranges]
-                opts = {"bounds": [0.0, 1.0], "seed": cfg["seed"] + 1, "verbose": -9, "verb_log": 0,
-                        "verb_disp": 0, "verb_filenameprefix": str(out / "cma_"), "maxfevals": 10 ** 9}
-                if cfg["popsize"]:
-                    opts["popsize"] = cfg["popsize"]
-                es = cma.CMAEvolutionStrategy(x0, cfg["sigma0"], opts)
                 n_gen = max(1, cfg["budget"] // es.popsize)
                 print(f"fatcosim tune: {len(keys)} key(s), {len(files)} scenario(s), CMA-ES population "
                       f"{es.popsize} x {n_gen} generation(s) = {es.popsize * n_gen} evaluation(s) "
@@ -374,14 +513,13 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
                 history: list[dict] = []
                 h = _record(history, 0, 0, x0_values, members[0], obj, w)
                 print(f"[before] {obj} = {h['objective']:.4g} N ({h['status']})", file=stream, flush=True)
-                state = {"version": _VERSION, "config": cfg, "es": es, "generation": 0, "n_gen": n_gen,
-                         "history": history, "rng": np.random.get_state(), "done": False,
+                inputs = {f: _sha256_file(f) for f in files}
+                state = {"version": _VERSION, "config": cfg, "inputs": inputs, "es": es, "popsize": es.popsize,
+                         "generation": 0, "n_gen": n_gen, "history": history, "done": False,
                          "started": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
                          "command": command, "stop": None}
                 save_checkpoint(state)
             else:
-                es = state["es"]
-                np.random.set_state(state["rng"])
                 print(f"fatcosim tune: resuming {out}/ at generation {state['generation'] + 1} of "
                       f"{state['n_gen']} ({len(state['history'])} evaluation(s) done)", file=stream, flush=True)
             history = state["history"]
@@ -391,10 +529,10 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
                 cands = [{r.key: r.value(u) for r, u in zip(ranges, x)} for x in X]
                 first = len(history)
                 members, _ = _evaluate(engine, files, names, base_sets, cands, first)
-                vals = [_record(history, first + j, g, c, m, obj, w)["objective"]
-                        for j, (c, m) in enumerate(zip(cands, members))]
+                vals = [_record(history, first + j, g, c, m, obj, w, x)["objective"]
+                        for j, (c, m, x) in enumerate(zip(cands, members, X))]
                 es.tell(X, vals)
-                state.update(generation=g, rng=np.random.get_state())
+                state.update(generation=g)
                 save_checkpoint(state)
                 best = _best(history)
                 print(f"[generation {g}/{state['n_gen']}] batch best {min(vals):.4g} N, best so far "
@@ -445,13 +583,13 @@ def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_i
         "before": {"value": before["objective"], "values": before["values"]},
         "scenarios": {n: {"before": members[0][n], "after": members[1][n]} for n in names},
         "evaluations": len(history), "generations": state["generation"], "planned_generations": state["n_gen"],
-        "popsize": state["es"].popsize, "penalised": sum(1 for h in history if h["objective"] >= PENALTY),
+        "popsize": state["popsize"], "penalised": sum(1 for h in history if h["objective"] >= PENALTY),
         "stopped_early": state.get("stop"), "config": cfg, "command": state.get("command"),
         "started": state.get("started"), "engine": engine_info, "figures": figures,
         "wall_s_last_session": time.perf_counter() - t_start,
     }
     state["done"] = True
-    _atomic_bytes(out / CHECKPOINT, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+    _write_checkpoint(out / CHECKPOINT, state)
     from .sweep import _write_json
     _write_json(out / "tune.json", summary)
     print(f"best {obj} = {best['objective']:.4g} N (before {before['objective']:.4g} N) at evaluation "
