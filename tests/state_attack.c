@@ -11,6 +11,7 @@
 
 #include <dlfcn.h>
 #include <limits.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -127,9 +128,9 @@ static const struct {
     {"three rows at one time", m_three_equal, "three are ambiguous"},
     {"table coefficient NaN", m_coef_nan, "coefficient a2 = nan is not finite"},
     {"table time -inf", m_time_inf, "the time -inf is not finite"},
-    {"q1 NaN", m_state_nan, "state[3] = nan is not finite"},
-    {"time inf", m_clock_inf, "state[2] = inf is not finite"},
-    {"tau2 NaN", m_tau_nan, "state[1] = nan is not finite"},
+    {"q1 NaN", m_state_nan, "q1 = nan is not finite"},
+    {"time inf", m_clock_inf, "time = inf is not finite"},
+    {"tau2 NaN", m_tau_nan, "tau2 = nan is not finite"},
     {"h_int = 0", m_h_int, "h_int = 0 must be > 0."},
     {"m2 = -1", m_mass, "m2 = -1 must be >= 0."},
     {"k_e negative", m_ke_negative, "The ke profile can become negative"},
@@ -147,6 +148,132 @@ static const struct {
     {"size header", m_size, "size"},
 };
 #define N_MUTATIONS (sizeof(MUTATIONS) / sizeof(MUTATIONS[0]))
+
+
+/* Every double field of the model data in turn (issue 19, item 10), set to each of VALUES:
+   a NaN or an infinity is refused by fmi2DeSerializeFMUstate with a message naming the field;
+   a finite extreme value is refused, or the state is accepted and then every step either
+   fails (fmi2Error, logged) or gives finite outputs -- the wall never silently vanishes. */
+typedef struct {
+    char name[40];
+    size_t off;
+} Field;
+
+#define MAX_FIELDS 256
+static int n_fields;
+static Field fields[MAX_FIELDS];
+
+static void add_field(const char *name, size_t off) {
+    if (n_fields < MAX_FIELDS) {
+        snprintf(fields[n_fields].name, sizeof(fields[n_fields].name), "%s", name);
+        fields[n_fields++].off = offsetof(SavedView, m) + off;
+    }
+}
+
+static void add_array(const char *name, size_t off, int n) {
+    char buf[40];
+    int i;
+    for (i = 0; i < n; i++) {
+        snprintf(buf, sizeof(buf), "%s[%d]", name, i + 1);
+        add_field(buf, off + (size_t)i * sizeof(double));
+    }
+}
+
+#define PROFILE_FIELDS(P, OFF)                                                                   \
+    add_array(P "_t", OFF + offsetof(Profile, t), PROFILE_MAX_ROWS);                             \
+    add_array(P "_v", OFF + offsetof(Profile, v), PROFILE_MAX_ROWS);                             \
+    add_field(P "_offset", OFF + offsetof(Profile, offset));                                     \
+    add_field(P "_amplitude", OFF + offsetof(Profile, amplitude));                               \
+    add_field(P "_period", OFF + offsetof(Profile, period));                                     \
+    add_field(P "_phase", OFF + offsetof(Profile, phase));                                       \
+    add_array(P "_sine_amplitude", OFF + offsetof(Profile, sine_amplitude), PROFILE_MAX_SINES);  \
+    add_array(P "_sine_period", OFF + offsetof(Profile, sine_period), PROFILE_MAX_SINES);        \
+    add_array(P "_sine_phase", OFF + offsetof(Profile, sine_phase), PROFILE_MAX_SINES);          \
+    add_field(P "_chirp_amplitude", OFF + offsetof(Profile, chirp_amplitude));                   \
+    add_field(P "_chirp_f0", OFF + offsetof(Profile, chirp_f0));                                 \
+    add_field(P "_chirp_rate", OFF + offsetof(Profile, chirp_rate));                             \
+    add_field(P "_chirp_t0", OFF + offsetof(Profile, chirp_t0))
+
+static void list_fields(void) {
+    static const char *const finger[] = {"l1", "l2", "m1", "m2", "lc1", "lc2", "I1", "I2", "g", "b1",
+                                         "b2", "Jm1", "Jm2", "d_e", "h_int", "x0", "y0", "q1_0",
+                                         "q2_0"};
+    static const char *const outs[] = {"x", "y", "vx", "vy", "f_e", "x_e", "k_e"};
+    const size_t first[] = {offsetof(ModelData, p.l1), offsetof(ModelData, out_x)};
+    size_t i;
+    /* l1..q2_0 and out_x..out_k_e are consecutive doubles in config.h */
+    for (i = 0; i < sizeof(finger) / sizeof(finger[0]); i++)
+        add_field(finger[i], first[0] + i * sizeof(double));
+    for (i = 0; i < sizeof(outs) / sizeof(outs[0]); i++)
+        add_field(outs[i], first[1] + i * sizeof(double));
+    add_field("tau1", offsetof(ModelData, tau));
+    add_field("tau2", offsetof(ModelData, tau) + sizeof(double));
+    add_field("time", offsetof(ModelData, time));
+    add_field("q1", offsetof(ModelData, s));
+    add_field("q2", offsetof(ModelData, s) + sizeof(double));
+    add_field("dq1", offsetof(ModelData, s) + 2 * sizeof(double));
+    add_field("dq2", offsetof(ModelData, s) + 3 * sizeof(double));
+    PROFILE_FIELDS("xe", offsetof(ModelData, p.xe));
+    PROFILE_FIELDS("ke", offsetof(ModelData, p.ke));
+}
+
+static int sweep_refused, sweep_accepted;
+
+static void sweep_fields(fmi2Component b, const fmi2Byte *bytes, fmi2Byte *buf, size_t size) {
+    const double VALUES[] = {NAN, INFINITY, -INFINITY, 1e308, -1e308, 4e-320};
+    const fmi2ValueReference tau_vr[2] = {vr_tau1, vr_tau2};
+    int f, v, k;
+    list_fields();
+    CHECK(n_fields == 19 + 7 + 7 + 2 * (8 + 2 * PROFILE_MAX_ROWS + 3 * PROFILE_MAX_SINES),
+          "every double field of ModelData is listed");
+    for (f = 0; f < n_fields; f++)
+        for (v = 0; v < (int)(sizeof(VALUES) / sizeof(VALUES[0])); v++) {
+            fmi2FMUstate st = NULL;
+            fmi2Status rc;
+            char what[200], named[64];
+            double t;
+            memcpy(buf, bytes, size);
+            memcpy(buf + fields[f].off, &VALUES[v], sizeof(double));
+            last_msg[0] = '\0';
+            rc = F.DeSerializeFMUstate(b, buf, size, &st);
+            snprintf(named, sizeof(named), "%.39s = ", fields[f].name);
+            if (!isfinite(VALUES[v])) {
+                snprintf(what, sizeof(what), "%.39s = %g is refused by DeSerializeFMUstate, naming the field",
+                         fields[f].name, VALUES[v]);
+                CHECK(rc == fmi2Error && st == NULL && strstr(last_msg, named) != NULL, what);
+                if (rc == fmi2Error) sweep_refused++;
+                if (rc == fmi2OK) F.FreeFMUstate(b, &st);
+                continue;
+            }
+            if (rc == fmi2Error) {
+                snprintf(what, sizeof(what), "%.39s = %g: refused with a message", fields[f].name, VALUES[v]);
+                CHECK(last_msg[0] != '\0' && st == NULL, what);
+                sweep_refused++;
+                continue;
+            }
+            sweep_accepted++;
+            snprintf(what, sizeof(what), "%.39s = %g: accepted, SetFMUstate", fields[f].name, VALUES[v]);
+            CHECK(F.SetFMUstate(b, st) == fmi2OK, what);
+            memcpy(&t, buf + offsetof(SavedView, m) + offsetof(ModelData, time), sizeof(double));
+            for (k = 0; k < 20; k++) {
+                fmi2Real tau[2] = {0.02, 0.01}, out[4];
+                F.SetReal(b, tau_vr, 2, tau);
+                last_msg[0] = '\0';
+                if (F.DoStep(b, t, 1e-3, fmi2True) != fmi2OK) {
+                    snprintf(what, sizeof(what), "%.39s = %g: a failed step is logged", fields[f].name,
+                             VALUES[v]);
+                    CHECK(last_msg[0] != '\0', what);
+                    break;
+                }
+                t += 1e-3;
+                F.GetReal(b, out_vr, 4, out);
+                snprintf(what, sizeof(what), "%.39s = %g: accepted, step %d gives finite x, f_e, x_e, k_e"
+                         " (%g %g %g %g)", fields[f].name, VALUES[v], k, out[0], out[1], out[2], out[3]);
+                CHECK(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]) && isfinite(out[3]), what);
+            }
+            F.FreeFMUstate(b, &st);
+        }
+}
 
 #define K0 50
 #define K1 120
@@ -277,6 +404,9 @@ int main(int argc, char **argv) {
         }
         CHECK(F.FreeFMUstate(a, &kept) == fmi2OK, "FreeFMUstate");
     }
+    sweep_fields(b, bytes, buf, size);
+    printf("state_attack: %d fields x 6 values: %d refused, %d accepted\n", n_fields, sweep_refused,
+           sweep_accepted);
     /* truncated and empty */
     CHECK(F.DeSerializeFMUstate(b, bytes, size - 1, &st2) == fmi2Error, "size - 1");
     CHECK(F.DeSerializeFMUstate(b, bytes, 0, &st2) == fmi2Error, "size 0");

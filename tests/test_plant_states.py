@@ -1,8 +1,9 @@
 """Crafted FMU states (issue 9, item 8): SetFMUstate and DeSerializeFMUstate check every field
 of a state the way initialization checks the parameters, and refuse the rest with an error.
 
-FMI 2.0: tests/state_attack.c (32 mutations of a serialized and of an in-memory state, and
-8 bad table files through the reader's error paths),
+FMI 2.0: tests/state_attack.c (32 mutations of a serialized and of an in-memory state, every
+double field of the model data set in turn to NaN, +-inf, +-1e308 and a denormal, and 8 bad
+table files through the reader's error paths),
 natively and under valgrind. FMI 3.0: the same code path through fmi3_glue.c, checked
 from Python with the field found by the bytes it changes."""
 from __future__ import annotations
@@ -50,6 +51,11 @@ def test_crafted_states_refused(attack, plant_unzipdir, table_file):
     proc = _run([str(attack), str(so), str(table_file)])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "state_attack: 32 mutations," in proc.stdout and ", 0 failures" in proc.stdout
+    # issue 19, item 10: every double field of the model data in turn set to NaN, +-inf, +-1e308
+    # and a denormal; the 627 non-finite ones are refused naming the field, and no accepted one
+    # steps to a non-finite x_e or k_e (on main, k_e = NaN with f_e = 0 for time = +-1e308,
+    # ke_sine_period[2] = 4e-320 and ke_sine_phase[2] = +-1e308: the wall vanished)
+    assert "state_attack: 209 fields x 6 values:" in proc.stdout
 
 
 @pytest.mark.valgrind
@@ -125,4 +131,38 @@ def test_fmi3_state_with_xe_n_2_31_minus_1_refused(fmu3_dir):
         assert f.getInt32([vr["xe_n"]]) == [0]
     finally:
         f.terminate()
+        f.freeInstance()
+
+
+@pytest.mark.parametrize("sets,at,message", [
+    # a denormal period: 2 pi / period is inf, sin(inf) is NaN; refused where a zero one is
+    ({"xe_amplitude": 1e-3, "xe_period": 4e-320}, "init", "xe_period = 3.99996e-320 is too small"),
+    ({"ke_sines_n": 1, "ke_sine_amplitude[1]": 1e3, "ke_sine_period[1]": 4e-320}, "init",
+     "ke_sine_period[1] = 3.99996e-320 is too small"),
+    ({"xe_chirp_amplitude": 1e-3, "xe_chirp_f0": 1e308}, "init", "xe_chirp_f0 = 1e+308 and"),
+    ({"ke_offset": 1e308, "ke_amplitude": 1e308}, "init", "The ke profile can overflow"),
+    # a phase of 1e308 passes initialization, and the step where the profile overflows is refused
+    ({"ke_sines_n": 1, "ke_sine_amplitude[1]": 1e3, "ke_sine_phase[1]": 1e308}, "step",
+     "The wall's profiles are not finite at t = 0.001 (x_e = 0.0346993, k_e = "),
+])
+def test_fmi3_a_profile_that_overflows_is_an_error_never_a_vanished_wall(fmu3_dir, sets, at, message):
+    """Issue 19, item 10: a wall profile that evaluates to NaN made f_e = 0 (x > NaN is false)."""
+    log: list[str] = []
+    f, vr = _fmu3(fmu3_dir, log)
+    try:
+        f.enterInitializationMode(startTime=0.0)
+        for name, value in sets.items():
+            if name.endswith("_n"):
+                f.setInt32([vr[name]], [value])
+            else:
+                f.setFloat64([vr[name]], [value])
+        if at == "init":
+            with pytest.raises(FMICallException):
+                f.exitInitializationMode()
+        else:
+            f.exitInitializationMode()
+            with pytest.raises(FMICallException):
+                f.doStep(0.0, 1e-3)
+        assert message in log[-1], log[-1]
+    finally:
         f.freeInstance()

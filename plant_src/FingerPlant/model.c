@@ -437,6 +437,20 @@ static ModelStatus check_table(const Table *tab, const char *what, char *err, si
 }
 
 /* The table's lowest value over all t (row values and the cubics' interior minima). */
+/* A bound on |table(t)| over all t: per segment |a0| + |a1| h + |a2| h^2 + |a3| h^3 (h its
+   length), |a0| for the last row (held). Not finite if the table can overflow. */
+static double table_bound(const Table *tab) {
+    double hi = 0.0;
+    long i;
+    for (i = 0; i < tab->n; i++) {
+        const double *a = tab->a + 4 * i;
+        double h = i + 1 < tab->n ? tab->t[i + 1] - tab->t[i] : 0.0, v = fabs(a[0]);
+        if (h > 0.0) v += h * (fabs(a[1]) + h * (fabs(a[2]) + h * fabs(a[3])));
+        if (!(v <= hi)) hi = v; /* NaN propagates */
+    }
+    return hi;
+}
+
 static double table_min(const Table *tab, double *at) {
     double lo = 0.0;
     long i;
@@ -665,18 +679,32 @@ static ModelStatus check_profile(const Profile *p, const ProfileData *d, const c
                     PROFILE_MAX_SINES);
     if (!(p->period > 0.0))
         return fail(err, errlen, "%s_period = %g must be > 0.", nm, p->period);
-    for (i = 0; i < p->sines_n; i++)
+    if (!isfinite(2.0 * PI / p->period)) /* sin(inf) is NaN: the wall would vanish */
+        return fail(err, errlen, "%s_period = %g is too small (2 pi / %s_period is not finite).",
+                    nm, p->period, nm);
+    for (i = 0; i < p->sines_n; i++) {
         if (!(p->sine_period[i] > 0.0))
             return fail(err, errlen, "%s_sine_period[%d] = %g must be > 0.", nm, i + 1,
                         p->sine_period[i]);
+        if (!isfinite(2.0 * PI / p->sine_period[i]))
+            return fail(err, errlen, "%s_sine_period[%d] = %g is too small (2 pi / period is not"
+                        " finite).", nm, i + 1, p->sine_period[i]);
+    }
+    if (!isfinite(2.0 * PI * (fabs(p->chirp_f0) + fabs(p->chirp_rate))))
+        return fail(err, errlen, "%s_chirp_f0 = %g and %s_chirp_rate = %g are too large (2 pi"
+                    " (|f0| + |rate|) is not finite).", nm, p->chirp_f0, nm, p->chirp_rate);
     if (!d->ready)
         return fail(err, errlen, "The %s table has not been built from its parameters.", nm);
     snprintf(what, sizeof(what), "The %s table", nm);
     if (check_table(&d->tab, what, err, errlen)) return MODEL_ERROR;
-    if (!nonnegative) return MODEL_OK;
-    /* Conservative: the table's minimum and the waves' troughs need not coincide. */
     waves = fabs(p->amplitude) + fabs(p->chirp_amplitude);
     for (i = 0; i < p->sines_n; i++) waves += fabs(p->sine_amplitude[i]);
+    if (!isfinite(table_bound(&d->tab) + fabs(p->offset) + waves))
+        return fail(err, errlen, "The %s profile can overflow: its table (|value| <= %g), %s_offset"
+                    " = %g and the amplitudes of its sinusoids and chirp (%g in all) do not sum to"
+                    " a finite number.", nm, table_bound(&d->tab), nm, p->offset, waves);
+    if (!nonnegative) return MODEL_OK;
+    /* Conservative: the table's minimum and the waves' troughs need not coincide. */
     tmin = d->tab.n > 0 ? table_min(&d->tab, &at) : 0.0;
     lowest = tmin + p->offset - waves;
     if (lowest < 0.0) {
@@ -845,6 +873,14 @@ ModelStatus model_advance(ModelData *m, double h, char *err, size_t errlen) {
                         "The state became non-finite in the step from t = %.17g by %g s"
                         " (tau1 = %g, tau2 = %g); the step was rejected.",
                         t0, h, m->tau[0], m->tau[1]);
+    {
+        const double t1 = t0 + h;
+        const double xe = profile_value(&m->p.xe, &m->xe_data, t1);
+        const double ke = profile_value(&m->p.ke, &m->ke_data, t1);
+        if (!isfinite(xe) || !isfinite(ke))
+            return fail(err, errlen, "The wall's profiles are not finite at t = %.17g (x_e = %g,"
+                        " k_e = %g); the step was rejected.", t1, xe, ke);
+    }
     memcpy(m->s, s, sizeof(s));
     return MODEL_OK;
 }
@@ -923,20 +959,10 @@ void model_save_tables(const ModelData *m, double *out) {
     save_table(&m->ke_data.tab, save_table(&m->xe_data.tab, out));
 }
 
-static ModelStatus all_finite(const char *what, const double *x, size_t n, char *err,
-                              size_t errlen) {
-    size_t i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i]))
-            return fail(err, errlen, "%s[%lu] = %g is not finite.", what, (unsigned long)i, x[i]);
-    return MODEL_OK;
-}
 
 /* A saved profile's own fields (memory safety first: counts, the string's NUL). */
 static ModelStatus check_saved_profile(const Profile *p, const ProfileData *d, const char *nm,
                                        char *err, size_t errlen) {
-    const double scalars[] = {p->offset, p->amplitude, p->period, p->phase, p->chirp_amplitude,
-                              p->chirp_f0, p->chirp_rate, p->chirp_t0};
     char what[48];
     long i;
     if (!memchr(p->table_file, '\0', sizeof(p->table_file)))
@@ -946,14 +972,6 @@ static ModelStatus check_saved_profile(const Profile *p, const ProfileData *d, c
     if (p->sines_n < 0 || p->sines_n > PROFILE_MAX_SINES)
         return fail(err, errlen, "%s_sines_n = %d must be in 0..%d.", nm, p->sines_n,
                     PROFILE_MAX_SINES);
-    snprintf(what, sizeof(what), "%s parameters", nm);
-    if (all_finite(what, scalars, sizeof(scalars) / sizeof(scalars[0]), err, errlen) ||
-        all_finite(what, p->t, PROFILE_MAX_ROWS, err, errlen) ||
-        all_finite(what, p->v, PROFILE_MAX_ROWS, err, errlen) ||
-        all_finite(what, p->sine_amplitude, PROFILE_MAX_SINES, err, errlen) ||
-        all_finite(what, p->sine_period, PROFILE_MAX_SINES, err, errlen) ||
-        all_finite(what, p->sine_phase, PROFILE_MAX_SINES, err, errlen))
-        return MODEL_ERROR;
     if (d->ready != 0 && d->ready != 1)
         return fail(err, errlen, "The %s table's ready flag is %d.", nm, d->ready);
     if (d->tab.n < 0 || d->tab.n > PROFILE_MAX_FILE_ROWS)
@@ -980,12 +998,8 @@ ModelStatus model_check_saved(const ModelData *saved, const double *tables, size
                               int initialized, char *err, size_t errlen) {
     ModelData view;
     const Parameters *p = &saved->p;
-    const double finger[] = {p->l1, p->l2, p->m1, p->m2, p->lc1, p->lc2, p->I1, p->I2, p->g,
-                             p->b1, p->b2, p->Jm1, p->Jm2, p->d_e, p->h_int,
-                             p->x0, p->y0, p->q1_0, p->q2_0};
-    const double state[] = {saved->tau[0], saved->tau[1], saved->time, saved->s[0], saved->s[1],
-                            saved->s[2], saved->s[3], saved->out_x, saved->out_y, saved->out_vx,
-                            saved->out_vy, saved->out_f_e, saved->out_x_e, saved->out_k_e};
+    unsigned vr;
+    char name[48];
     long nx = saved->xe_data.tab.n, nk = saved->ke_data.tab.n;
     if (nx < 0 || nx > PROFILE_MAX_FILE_ROWS || nk < 0 || nk > PROFILE_MAX_FILE_ROWS)
         return fail(err, errlen, "The table sizes %ld and %ld are not in 0..%ld.", nx, nk,
@@ -1001,10 +1015,16 @@ ModelStatus model_check_saved(const ModelData *saved, const double *tables, size
     view.ke_data.tab.a = (double *)tables + 5 * nx + nk;
     if (nx == 0) view.xe_data.tab.t = view.xe_data.tab.a = NULL;
     if (nk == 0) view.ke_data.tab.t = view.ke_data.tab.a = NULL;
-    if (all_finite("parameters", finger, sizeof(finger) / sizeof(finger[0]), err, errlen))
-        return MODEL_ERROR;
-    if (all_finite("state", state, sizeof(state) / sizeof(state[0]), err, errlen))
-        return MODEL_ERROR;
+    /* every Real variable (inputs, outputs and states, parameters, the unused rows too) by its
+       name, and the clock */
+    for (vr = 0; vr < vr_sine_end; vr++) {
+        const double *x = real_ptr(&view, vr);
+        if (x && !isfinite(*x))
+            return fail(err, errlen, "%s = %g is not finite.", model_var_name(vr, name, sizeof(name)),
+                        *x);
+    }
+    if (!isfinite(saved->time))
+        return fail(err, errlen, "time = %g is not finite.", saved->time);
     if ((p->use_tip_start != 0 && p->use_tip_start != 1) ||
         (saved->in_contact != 0 && saved->in_contact != 1))
         return fail(err, errlen, "A Boolean field is neither 0 nor 1.");
