@@ -131,7 +131,7 @@ static const struct {
     {"q1 NaN", m_state_nan, "q1 = nan is not finite"},
     {"time inf", m_clock_inf, "time = inf is not finite"},
     {"tau2 NaN", m_tau_nan, "tau2 = nan is not finite"},
-    {"h_int = 0", m_h_int, "h_int = 0 must be > 0."},
+    {"h_int = 0", m_h_int, "h_int = 0 must be >= 1e-12."},
     {"m2 = -1", m_mass, "m2 = -1 must be >= 0."},
     {"k_e negative", m_ke_negative, "The ke profile can become negative"},
     {"xe_period = 0", m_period, "xe_period = 0 must be > 0."},

@@ -180,7 +180,7 @@ BAD_PARAMETERS = {
     "period zero": ({"xe_period": 0.0}, "xe_period = 0 must be > 0."),
     "period negative": ({"ke_period": -0.5}, "ke_period = -0.5 must be > 0."),
     "tip out of reach": ({"x0": 0.1}, "is out of reach"),
-    "h_int zero": ({"h_int": 0.0}, "h_int = 0 must be > 0."),
+    "h_int zero": ({"h_int": 0.0}, "h_int = 0 must be >= 1e-12."),
 }
 
 

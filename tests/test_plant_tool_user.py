@@ -57,7 +57,7 @@ def test_metadata(both, fmi, monkeypatch, tmp_path):
 
 #: Parameters the C side refuses below 0 (> 0 or >= 0), and the tables' row counts.
 NONNEGATIVE = ("l1", "l2", "m1", "m2", "lc1", "lc2", "I1", "I2", "b1", "b2", "Jm1", "Jm2", "d_e",
-               "h_int", "xe_period", "ke_period")
+               "xe_period", "ke_period")
 
 
 def test_bounds_are_declared_and_enforced(plant_model_description, open_plant):
@@ -66,9 +66,11 @@ def test_bounds_are_declared_and_enforced(plant_model_description, open_plant):
     by_name = {v.name: v for v in plant_model_description.modelVariables}
     bounded = {n for n, v in by_name.items() if v.min is not None or v.max is not None}
     counts = {"xe_n", "ke_n", "xe_sines_n", "ke_sines_n"}
-    assert bounded == set(NONNEGATIVE) | counts | {"f_e", "k_e"}
+    assert bounded == set(NONNEGATIVE) | counts | {"f_e", "k_e", "h_int"}
     for name in NONNEGATIVE:
         assert float(by_name[name].min) == 0.0 and by_name[name].max is None, name
+    # h_int >= 1e-12 s (issue 19: 0 passed the declared min and failed in the FMU)
+    assert float(by_name["h_int"].min) == 1e-12 and by_name["h_int"].max is None
     for name in counts:
         assert (int(by_name[name].min), int(by_name[name].max)) == (0, 16)
     for name in ("f_e", "k_e"):  # outputs: the model guarantees them

@@ -747,7 +747,8 @@ ModelStatus model_check_parameters(const ModelData *m, char *err, size_t errlen)
                              p->b1, p->b2, p->Jm1, p->Jm2, p->d_e};
     double a, b, d, c;
     size_t i;
-    if (!(p->h_int > 0.0)) return fail(err, errlen, "h_int = %g must be > 0.", p->h_int);
+    /* the min the model descriptions declare: a 1 ms step is at most 1e9 substeps */
+    if (!(p->h_int >= 1e-12)) return fail(err, errlen, "h_int = %g must be >= 1e-12.", p->h_int);
     if (!(p->l1 > 0.0)) return fail(err, errlen, "l1 = %g must be > 0.", p->l1);
     if (!(p->l2 > 0.0)) return fail(err, errlen, "l2 = %g must be > 0.", p->l2);
     for (i = 0; i < sizeof(values) / sizeof(values[0]); i++)

@@ -175,7 +175,7 @@
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="h_int" valueReference="44" causality="parameter" variability="fixed" description="internal RK4 step">
-      <Real unit="s" start="0.0001" min="0"/>
+      <Real unit="s" start="0.0001" min="1e-12"/>
     </ScalarVariable>
     <!-- 29 -->
     <ScalarVariable name="x0" valueReference="45" causality="parameter" variability="fixed" description="initial tip x (use_tip_start)">

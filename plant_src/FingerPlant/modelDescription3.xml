@@ -76,7 +76,7 @@
     <Float64 name="Jm1" valueReference="41" causality="parameter" variability="fixed" description="reflected actuator inertia, joint 1" unit="kg.m2" start="0" min="0"/>
     <Float64 name="Jm2" valueReference="42" causality="parameter" variability="fixed" description="reflected actuator inertia, joint 2" unit="kg.m2" start="0" min="0"/>
     <Float64 name="d_e" valueReference="43" causality="parameter" variability="fixed" description="contact damping (never pulls)" unit="N.s/m" start="0" min="0"/>
-    <Float64 name="h_int" valueReference="44" causality="parameter" variability="fixed" description="internal RK4 step" unit="s" start="0.0001" min="0"/>
+    <Float64 name="h_int" valueReference="44" causality="parameter" variability="fixed" description="internal RK4 step" unit="s" start="0.0001" min="1e-12"/>
     <Float64 name="x0" valueReference="45" causality="parameter" variability="fixed" description="initial tip x (use_tip_start)" unit="m" start="0.034"/>
     <Float64 name="y0" valueReference="46" causality="parameter" variability="fixed" description="initial tip y (use_tip_start)" unit="m" start="0.025"/>
     <Float64 name="q1_0" valueReference="47" causality="parameter" variability="fixed" description="initial q1 (use_tip_start = false)" unit="rad" start="1.4576867847271482"/>

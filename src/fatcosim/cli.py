@@ -291,7 +291,7 @@ def _cmd_sweep(args) -> int:
     return run_sweep(args.scenario, args.out, grids=grids, withs=withs, randoms=args.random or (),
                      samples=args.samples, seed=args.seed, method=args.method, sets=sets, jobs=args.jobs,
                      scheduler=args.scheduler, keep_traces=args.keep_traces, member_plots=args.member_plots,
-                     command=" ".join(["fatcosim"] + sys.argv[1:]))
+                     command=" ".join(["fatcosim"] + sys.argv[1:]), max_points=args.max_points)
 
 
 def _cmd_tune(args) -> int:
@@ -547,6 +547,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--random", action="append", metavar="KEY=LO:HI[:log]",
                     help="a sampled range (uniform, or log-uniform with :log); needs --samples")
     sw.add_argument("--samples", type=int, default=None, metavar="N", help="number of sampled points")
+    sw.add_argument("--max-points", type=int, default=None, metavar="N",
+                    help="refuse a sweep of more points than N, counted before any is built (the product "
+                         "of the --grid sizes, times --samples; default 100000)")
     sw.add_argument("--method", choices=("lhs", "random"), default="lhs",
                     help="sampling: Latin hypercube (default) or independent uniform draws")
     sw.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sampling (default 0)")
@@ -613,6 +616,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
+        return EXIT_INPUT
+    if getattr(args, "jobs", None) is not None and args.jobs < 1:  # every command with --jobs
+        print(f"error: --jobs must be >= 1, got {args.jobs}", file=sys.stderr)
         return EXIT_INPUT
     try:
         return args.func(args)

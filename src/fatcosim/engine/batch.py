@@ -55,8 +55,11 @@ def check_plants(scenarios, fmus) -> str | None:
         done.add(key)
         try:
             open_plant(s, Path(fmu)).close()
-        except PlantError as exc:  # a contract check's problems one a line (issue 11)
-            return "\n".join(exc.lines()) if exc.problems else " ".join(str(exc).split())
+        except PlantError as exc:  # several problems of a contract check one a line (issue 11)
+            where = f"{s.source}: " if s.source is not None else ""
+            if len(exc.problems) > 1:
+                return where + "\n".join(exc.lines())
+            return where + " ".join(str(exc).split())
     return None
 
 

@@ -334,7 +334,7 @@ licenses/license.txt.</em></p>
 <h2>Variables of this FMU</h2>
 <p>Generated from this FMU's modelDescription.xml. <code>min</code>/<code>max</code> are the bounds
 the FMU enforces when it leaves initialization mode (a strict bound such as
-<code>h_int &gt; 0</code> is given as <code>min="0"</code>, and 0 itself is refused).</p>
+<code>l1 &gt; 0</code> is given as <code>min="0"</code>, and 0 itself is refused).</p>
 {variables}
 </body>
 </html>

@@ -482,6 +482,23 @@ class FMUPlant:
             return f"{shown}: value {value!r} is not a finite number"
         if v.type in _INT_TYPES[self.fmi_version] and float(value) != int(value):
             return f"{shown}: value {value!r} is not an integer, the FMU's is {v.type}"
+        return self._bounds_problem(shown, v, value)
+
+    @staticmethod
+    def _bounds_problem(shown: str, v, value) -> str | None:
+        """``value`` against the min/max the FMU's model description declares for ``v`` (read
+        once, with the rest of the description); None when inside or undeclared."""
+        if v.type == "Boolean":
+            return None
+        try:
+            lo = None if v.min is None else float(v.min)
+            hi = None if v.max is None else float(v.max)
+        except (TypeError, ValueError):  # a description with a malformed bound: nothing to check
+            return None
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            bounds = f"[{v.min if lo is not None else '-inf'}, {v.max if hi is not None else 'inf'}]"
+            return (f"{shown} = {value!r} is outside the FMU's bounds {bounds} (min/max of its "
+                    "modelDescription.xml)")
         return None
 
     def _check_parameters(self, parameters: dict, environment: dict) -> tuple[dict, list[str]]:

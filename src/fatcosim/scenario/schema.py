@@ -635,6 +635,11 @@ def _table_rows(t: _Table) -> tuple[tuple[tuple[float, float], ...], str | None]
     tkey = t.path("table")
     if not isinstance(rows, list):
         raise t.ctx.error(tkey, f"expected an array of [t, v] rows, {_got(rows)}")
+    if t.has("table") and not rows and not any(t.has(k) for k in ("offset", "amplitude", "sines", "chirp")):
+        # nothing else makes the profile: it would be 0 throughout (a written scenario.toml has
+        # table = [] beside its offset, which is fine)
+        raise t.ctx.error(tkey, "is empty, and no offset, amplitude, sines or chirp is given: the "
+                                "profile would be 0 throughout; give rows [t, v] or an offset")
     table: list[tuple[float, float]] = []
     for i, row in enumerate(rows):
         rkey = f"{tkey}[{i}]"
@@ -752,7 +757,9 @@ def _check_profiles_finite(ctx: _Ctx, run: RunConfig, profiles: dict[str, Any]) 
 
 def _run(t: _Table) -> RunConfig:
     stop = t.number("stop_time", gt=0.0, le=MAX_TIME)
-    start = t.number("start_time", 0.0, lt=stop, ge=-MAX_TIME)
+    # a run starts at t = 0 or later: the references' and the wall's profiles, t_eval and the
+    # paper's cases are times from 0, and the controller's adaptation starts with the run
+    start = t.number("start_time", 0.0, lt=stop, ge=0.0)
     step = t.number("step", gt=0.0, le=stop)
     if step < MIN_PERIOD:
         raise t.error("step", f"must be >= {MIN_PERIOD:g} s, got {_show(step)}")

@@ -18,7 +18,7 @@ import numpy as np
 from ..scenario.overlay import split_key
 from ..scenario.schema import _parse_override_value
 
-__all__ = ["SpaceError", "Range", "parse_range", "parse_grid", "split_values", "unit_samples"]
+__all__ = ["SpaceError", "Range", "parse_range", "parse_grid", "split_values", "count_values", "unit_samples"]
 
 
 class SpaceError(ValueError):
@@ -103,6 +103,23 @@ def split_values(spec: str) -> list[str]:
             cur.append(ch)
     out.append("".join(cur))
     return [v.strip() for v in out]
+
+
+def count_values(text: str) -> int:
+    """How many values ``--grid KEY=V1,V2,...`` (or its ``V1,V2,...`` part) gives, the commas
+    outside brackets counted without splitting or parsing the values."""
+    spec = text.partition("=")[2] if "=" in text else text
+    if "[" not in spec and "{" not in spec:
+        return spec.count(",") + 1
+    n, depth = 1, 0
+    for ch in spec:
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            n += 1
+    return n
 
 
 def parse_grid(text: str, arg: str = "--grid") -> tuple[str, list[Any]]:

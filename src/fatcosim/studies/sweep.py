@@ -34,9 +34,9 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from .space import SpaceError, parse_grid, parse_range, unit_samples
+from .space import SpaceError, count_values, parse_grid, parse_range, unit_samples
 
-__all__ = ["SweepError", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
+__all__ = ["SweepError", "MAX_POINTS", "count_points", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -45,9 +45,21 @@ class SweepError(ValueError):
     """Bad input for a sweep or a tune (one line, exit status 2)."""
 
 
+#: The most points a sweep plans unless asked for more (``--max-points N``): each point is a
+#: scenario load and a run per file, so 100,000 points are hours of runs and about 1 GB of plan.
+MAX_POINTS = 100_000
+
+
+def count_points(axis_sizes: Sequence[int], samples: int | None = None) -> int:
+    """The number of points of a sweep: the product of the grid axes' sizes, times ``samples``
+    when given (every sample at every grid point); counted, never built."""
+    return math.prod(axis_sizes) * (int(samples) if samples else 1)
+
+
 def plan_points(grids: Sequence[str] = (), withs: Sequence[tuple[int, str]] = (),
                 randoms: Sequence[str] = (), samples: int | None = None, seed: int = 0,
-                method: str = "lhs") -> tuple[list[dict[str, Any]], list[list[str]]]:
+                method: str = "lhs", max_points: int | None = None
+                ) -> tuple[list[dict[str, Any]], list[list[str]]]:
     """The sweep's points and its axes.
 
     Parameters
@@ -61,6 +73,9 @@ def plan_points(grids: Sequence[str] = (), withs: Sequence[tuple[int, str]] = ()
         ``KEY=LO:HI[:log]`` ranges, sampled ``samples`` times with ``seed``.
     method : str
         ``"lhs"`` (Latin hypercube, default) or ``"random"``.
+    max_points : int or None
+        More points than this (default `MAX_POINTS`), counted from the arguments before any
+        value is parsed or any point built, is a `SweepError`.
 
     Returns
     -------
@@ -69,6 +84,16 @@ def plan_points(grids: Sequence[str] = (), withs: Sequence[tuple[int, str]] = ()
     axes : list of list of str
         The keys of each axis (a grid axis with its ``--with`` keys; each random key alone).
     """
+    max_points = MAX_POINTS if max_points is None else int(max_points)
+    if samples is not None and int(samples) < 1:
+        raise SweepError(f"--samples must be >= 1, got {samples}")
+    sizes = [count_values(g) for g in grids]
+    n = count_points(sizes, samples if randoms else None)
+    if n > max_points:
+        made = " x ".join([f"{g.partition('=')[0].strip()} ({k:,} values)" for g, k in zip(grids, sizes)]
+                          + ([f"{int(samples):,} samples"] if randoms and samples else []))
+        raise SweepError(f"{n:,} points ({made}), more than the limit of {max_points:,} (hours of runs, "
+                         "and every point is held in memory); give --max-points N to plan them anyway")
     try:
         axes_vals = [parse_grid(g) for g in grids]
         linked: dict[int, list[tuple[str, list]]] = {}
@@ -299,8 +324,10 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
               withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (), samples: int | None = None,
               seed: int = 0, method: str = "lhs", sets: Sequence[str] = (), jobs: int | None = None,
               scheduler: str | None = None, keep_traces: bool = False, member_plots: bool = False,
-              fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None) -> int:
-    """Run a sweep and write its folder (see the module docstring).
+              fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
+              max_points: int | None = None) -> int:
+    """Run a sweep and write its folder (see the module docstring); more than ``max_points``
+    points (counted before any is built) is bad input.
 
     Returns
     -------
@@ -316,7 +343,10 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     try:
         if not files:
             raise SweepError("no scenario files given")
-        points, axes = plan_points(grids, withs, randoms, samples, seed, method)
+        points, axes = plan_points(grids, withs, randoms, samples, seed, method, max_points)
+        if len(points) > 1000:  # loading them takes a while: say so
+            print(f"fatcosim sweep: {len(points):,} points x {len(files)} file(s); loading them", file=stream,
+                  flush=True)
         specs = load_specs(files, sets, points, keep_samples=keep_traces or member_plots, fmu=fmu)
     except SweepError as exc:
         print(f"error: {exc}", file=stream)
