@@ -143,3 +143,11 @@ def test_sweep_cli_refuses_and_max_points_lets_it_plan(tmp_path, capsys):
     rc = main(["sweep", str(KE40), "--grid", "controller.k_f=1,2,3", "--max-points", "2",
                "--out", str(tmp_path / "o")])
     assert rc == 2 and "3 points (controller.k_f (3 values)), more than the limit of 2" in _one_error_line(capsys)
+
+
+def test_a_sweep_of_h_int_refuses_the_values_outside_the_fmus_bounds(plant_fmu, tmp_path, capsys):
+    rc = main(["sweep", str(KE40), "--grid", "plant.parameters.h_int=1e-4,0", "--set", SHORT,
+               "--set", f"plant.fmu={plant_fmu}", "--out", str(tmp_path / "o"), "--jobs", "1"])
+    err = _one_error_line(capsys)
+    assert rc == 2 and "parameter h_int = 0 is outside the FMU's bounds [1e-12, inf]" in err
+    assert not (tmp_path / "o").exists()

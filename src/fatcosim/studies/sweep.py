@@ -351,10 +351,19 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     except SweepError as exc:
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
+    default_fmu = None
     if any(s.scenario.plant.fmu is None for s in specs):
         from ..plant.build import ensure_fmu_or_report
-        if ensure_fmu_or_report(stream) is None:
+        default_fmu = ensure_fmu_or_report(stream)
+        if default_fmu is None:
             return EXIT_BUILD
+    # each distinct plant set-up against its FMU (contract, parameters within the FMU's declared
+    # min/max) before anything runs, as `fatcosim run` does
+    from ..engine.batch import check_plants
+    problem = check_plants([s.scenario for s in specs], [s.scenario.plant.fmu or default_fmu for s in specs])
+    if problem:
+        print(f"error: {problem}", file=stream)
+        return EXIT_INPUT
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
