@@ -178,3 +178,35 @@ def test_a_changed_scenario_file_is_refused(interrupted, tmp_path, capsys):
     scen.write_text(scen.read_text() + "\n# edited\n")
     _edit(out, lambda d: (d["config"].update(files=[str(scen)]), d.update(inputs={str(scen): "0" * 64})))
     _refused(out, capsys, f"scenario file {scen} changed since the tune started")
+
+
+@pytest.mark.parametrize("change", [
+    lambda d: d["history"].__setitem__(1, [1, 2, 3]),
+    lambda d: d["history"][1].__setitem__("members", [1]),
+    lambda d: d["history"][1]["members"].__setitem__("4.1_ke10k", "x"),
+    lambda d: d["history"][1].__setitem__("point", "x"),
+    lambda d: d["history"][1].pop("values"),
+    lambda d: d.update(generation="1"),
+    lambda d: d.update(inputs=[]),
+    lambda d: d["config"].update(popsize=1.5),
+    lambda d: d["config"].update(params=["controller.k_f=oops"]),
+    lambda d: d["config"].update(files=["/nonexistent.toml"]),
+    lambda d: d.update(history=[]),
+])
+def test_a_crafted_structure_is_one_line_never_a_traceback(interrupted, tmp_path, capsys, change):
+    out = _copy(interrupted, tmp_path)
+    _edit(out, change)
+    before = _snapshot(out)
+    assert run_tune(resume=out, jobs=1) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
+    assert _snapshot(out) == before
+
+
+def test_deeply_nested_json_is_refused(tmp_path, capsys):
+    out = tmp_path / "deep"
+    out.mkdir()
+    (out / "checkpoint.json").write_text("[" * 100000 + "]" * 100000)
+    assert run_tune(resume=out) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "unreadable checkpoint" in err, err

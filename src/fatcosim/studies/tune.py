@@ -162,7 +162,7 @@ def _read_checkpoint(out: Path) -> dict:
         raise TuneError(f"{out}: no {CHECKPOINT} to resume from")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         msg = " ".join(str(getattr(exc, "strerror", None) or exc).split())
         raise TuneError(f"{path}: unreadable checkpoint: {type(exc).__name__}: {msg}") from None
     if not isinstance(data, dict):
