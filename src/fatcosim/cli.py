@@ -415,7 +415,7 @@ def _cmd_sweep(args) -> int:
     return run_sweep(args.scenario, args.out, grids=grids, withs=withs, randoms=args.random or (),
                      samples=args.samples, seed=args.seed, method=args.method, sets=sets, jobs=args.jobs,
                      scheduler=args.scheduler, keep_traces=args.keep_traces, member_plots=args.member_plots,
-                     command=" ".join(["fatcosim"] + sys.argv[1:]))
+                     command=" ".join(["fatcosim"] + sys.argv[1:]), max_points=args.max_points)
 
 
 def _cmd_tune(args) -> int:
@@ -724,6 +724,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--random", action="append", metavar="KEY=LO:HI[:log]",
                     help="a sampled range (uniform, or log-uniform with :log); needs --samples")
     sw.add_argument("--samples", type=int, default=None, metavar="N", help="number of sampled points")
+    sw.add_argument("--max-points", type=int, default=None, metavar="N",
+                    help="refuse a sweep of more points than N, counted before any is built (the product "
+                         "of the --grid sizes, times --samples; default 100000)")
     sw.add_argument("--method", choices=("lhs", "random"), default="lhs",
                     help="sampling: Latin hypercube (default) or independent uniform draws")
     sw.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sampling (default 0)")
@@ -743,8 +746,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "that minimise the objective over all scenarios given; each generation is "
                                     "one batch of runs on the engine. A member that diverges, crashes or times "
                                     "out scores a penalty (1000 N and more), never stops the tune. Writes "
-                                    "DIR/history.csv (every evaluation), DIR/checkpoint.pkl (after every batch; "
-                                    "--resume DIR carries on from it), and when done DIR/best.toml (an overlay "
+                                    "DIR/history.csv (every evaluation), DIR/checkpoint.json (after every batch, "
+                                    "plain data; --resume DIR replays and verifies it), and when done DIR/best.toml (an overlay "
                                     "of dotted keys for --params), DIR/convergence.png, DIR/<scenario>_force.png "
                                     "(before/after) and DIR/tune.json (written last). The same seed and budget "
                                     "give the same result. See docs/tuning.md.",
@@ -778,8 +781,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
     _out_option(tu, "tune", "folder")
     tu.add_argument("--resume", type=Path, default=None, metavar="DIR",
-                    help="carry on an interrupted tune from DIR/checkpoint.pkl (its scenarios, ranges and "
-                         "settings; only --jobs/--scheduler may change)")
+                    help="carry on an interrupted tune from DIR/checkpoint.json (its scenarios, ranges and "
+                         "settings; only --jobs/--scheduler may change); a checkpoint that does not verify, "
+                         "or an older checkpoint.pkl (never loaded), is refused (exit 2)")
     _override_options(tu)
     _strict_option(tu)
     _engine_options(tu)
@@ -794,6 +798,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
+        return EXIT_INPUT
+    if getattr(args, "jobs", None) is not None and args.jobs < 1:  # every command with --jobs
+        print(f"error: --jobs must be >= 1, got {args.jobs}", file=sys.stderr)
         return EXIT_INPUT
     try:
         return args.func(args)
