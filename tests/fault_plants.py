@@ -10,7 +10,10 @@
 - ``hang``: doStep never returns from FAULT_T on (an endless loop, deaf to signals);
 - ``oom``: doStep allocates memory without end from FAULT_T on (and aborts when malloc fails);
 - ``slow``: each doStep from FAULT_T on takes 20 ms of wall time (for the signal tests:
-  a run that is still going when the signal comes, but gives control back).
+  a run that is still going when the signal comes, but gives control back);
+- ``crawl`` (not in KINDS, built on demand): each doStep takes 0.5 s of wall time.
+
+``at`` moves the fault to another time.
 """
 
 from __future__ import annotations
@@ -25,22 +28,26 @@ _ADVANCE = "ModelStatus model_advance(ModelData *m, double h, char *err, size_t 
 _DECLS = "    long n, k;\n    double s[4];\n    int i;\n"
 _OUTPUTS_END = "    m->in_contact = m->out_f_e > 0.0;\n}"
 
+# "@T" is the time the fault starts (FAULT_T unless asked otherwise)
 _PATCH = {
-    "error": ("advance", f'if (m->time >= {FAULT_T}) return fail(err, errlen, "injected fault at t = %g", m->time);'),
-    "segv": ("advance", f"if (m->time >= {FAULT_T}) raise(SIGSEGV);"),
-    "exit": ("advance", f"if (m->time >= {FAULT_T}) exit(3);"),
-    "hang": ("advance", f"if (m->time >= {FAULT_T}) for (;;) {{ }}"),
-    "slow": ("advance", f"if (m->time >= {FAULT_T}) {{ struct timespec ts = {{0, 20000000L}}; nanosleep(&ts, NULL); }}"),
-    "nan": ("outputs", f"if (m->time >= {FAULT_T}) m->out_f_e = NAN;"),
-    "oom": ("advance", f"if (m->time >= {FAULT_T}) for (;;) {{ char *p = malloc(1 << 20); if (!p) abort(); "
+    "error": ("advance", 'if (m->time >= @T) return fail(err, errlen, "injected fault at t = %g", m->time);'),
+    "segv": ("advance", "if (m->time >= @T) raise(SIGSEGV);"),
+    "exit": ("advance", "if (m->time >= @T) exit(3);"),
+    "hang": ("advance", "if (m->time >= @T) for (;;) { }"),
+    "slow": ("advance", "if (m->time >= @T) { struct timespec ts = {0, 20000000L}; nanosleep(&ts, NULL); }"),
+    "nan": ("outputs", "if (m->time >= @T) m->out_f_e = NAN;"),
+    "oom": ("advance", "if (m->time >= @T) for (;;) { char *p = malloc(1 << 20); if (!p) abort(); "
                        "memset(p, 1, 1 << 20); }"),
+    # a plant of 0.5 s a step (from t = 0 unless asked otherwise): rows must reach disk as they come
+    "crawl": ("advance", "if (m->time >= @T) { struct timespec ts = {0, 500000000L}; nanosleep(&ts, NULL); }"),
 }
-KINDS = tuple(_PATCH)
+KINDS = tuple(k for k in _PATCH if k != "crawl")
 
 
-def patch_model(src: str, kind: str) -> str:
-    """model.c with the fault ``kind`` injected."""
+def patch_model(src: str, kind: str, at: float = FAULT_T) -> str:
+    """model.c with the fault ``kind`` injected from t = ``at``."""
     where, code = _PATCH[kind]
+    code = code.replace("@T", repr(float(at)))
     head = ("#define _POSIX_C_SOURCE 200809L\n#include <signal.h>\n#include <stdlib.h>\n#include <time.h>\n")
     if where == "advance":
         assert _ADVANCE in src and _DECLS in src
@@ -53,16 +60,17 @@ def patch_model(src: str, kind: str) -> str:
     return head + src
 
 
-def build_fault_fmu(kind: str, out_dir: Path, fmi_version: int = 2) -> Path:
-    """Build the fault plant ``kind`` into ``out_dir/<kind>/FingerPlant.fmu`` (FMI 2.0), or
-    with ``fmi_version=3`` into ``out_dir/<kind>-3/FingerPlant3.fmu``."""
+def build_fault_fmu(kind: str, out_dir: Path, fmi_version: int = 2, at: float = FAULT_T) -> Path:
+    """Build the fault plant ``kind`` (misbehaving from t = ``at``) into
+    ``out_dir/<kind>/FingerPlant.fmu`` (FMI 2.0), or with ``fmi_version=3`` into
+    ``out_dir/<kind>-3/FingerPlant3.fmu``."""
     import fatcosim.plant.build as build
 
     src_root = out_dir / f"src-{kind}-{fmi_version}"
     shutil.copytree(build.PLANT_SRC, src_root)
     model_dir = src_root / build.MODEL_IDENTIFIER
     model_c = model_dir / "model.c"
-    model_c.write_text(patch_model(model_c.read_text(), kind))
+    model_c.write_text(patch_model(model_c.read_text(), kind, at))
     saved = build.MODEL_DIR
     build.MODEL_DIR = model_dir
     try:

@@ -1,10 +1,9 @@
 """A bad plant loses only its own run: fault-injection plants in `fatcosim run`, the engine and a report.
 
 The plants of tests/fault_plants.py misbehave from t = 0.3 s of the 0.6 s scenario 4.1_ke40k
-(1 ms steps). The samples travel in chunks of 256 (engine.master.CHUNK), so a plant that
-dies in its step from t = 0.3 s leaves exactly the first 256 samples (t = 0 .. 0.255 s);
-one that returns an error or NaN is seen by the master itself, which keeps every sample
-up to 0.3 s.
+(1 ms steps). The child publishes every recorded row in a shared ring as it is made
+(engine.ring), so a plant that dies or hangs in its step from t = 0.3 s leaves every sample
+up to 0.3 s (301), as one that returns an error or NaN (seen by the master itself) does.
 """
 import json
 import os
@@ -17,7 +16,6 @@ import psutil
 import pytest
 
 from fatcosim.cli import main
-from fatcosim.engine.master import CHUNK
 from fatcosim.engine.outdir import OutputLock
 from fatcosim.engine.results import read_csv
 from fatcosim.engine.tasks import Engine, RunSpec
@@ -29,14 +27,17 @@ ROOT = Path(__file__).resolve().parents[1]
 S40K = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 S10K = ROOT / "scenarios" / "paper" / "4.1_ke10k.toml"
 
+#: Samples up to the fault's time, t = 0 .. FAULT_T (the step from FAULT_T is the one lost)
+KEPT = round(FAULT_T / 1e-3) + 1
+
 #: kind -> (status, reason pattern, samples kept)
 EXPECTED = {
-    "segv": ("crashed", r"plant process killed by SIGSEGV", CHUNK),
-    "exit": ("crashed", r"plant process exited with status 3", CHUNK),
-    "hang": ("timeout", r"run\.timeout = 2 s of wall-clock time exceeded; the plant process was killed", CHUNK),
+    "segv": ("crashed", r"plant process killed by SIGSEGV", KEPT),
+    "exit": ("crashed", r"plant process exited with status 3", KEPT),
+    "hang": ("timeout", r"run\.timeout = 2 s of wall-clock time exceeded; the plant process was killed", KEPT),
     "error": ("failed", r"plant failed: .*fmi2DoStep returned Error \(fmi2DoStep: injected fault at t = 0\.3\)",
-              round(FAULT_T / 1e-3) + 1),
-    "nan": ("diverged", r"non-finite plant output f_e", round(FAULT_T / 1e-3) + 1),
+              KEPT),
+    "nan": ("diverged", r"non-finite plant output f_e", KEPT),
 }
 
 
@@ -207,11 +208,13 @@ def test_memory_exhaustion_costs_only_its_run(tmp_path, fault_fmus, monkeypatch,
     """A plant that eats memory hits the child's address-space limit (here 600 MB) and dies there."""
     monkeypatch.setenv("FATCOSIM_CHILD_MEMORY_MB", "600")
     f = _fault_file(tmp_path, "oom", fault_fmus["oom"])
+    # filling 600 MB takes seconds on a loaded machine: this test is about the limit, not the clock
+    f.write_text(f.read_text().replace("timeout = 2.0", "timeout = 30.0", 1))
     out = tmp_path / "out"
     assert main(["run", str(f), str(S10K), "--out", str(out), "--quiet", "--no-plots"]) == 1
     m = json.loads((out / "fault_oom" / "metrics.json").read_text())
     assert m["status"] == "crashed" and "SIGABRT" in m["reason"], m["reason"]
-    assert m["steps"] + 1 == CHUNK
+    assert m["steps"] + 1 == KEPT
     assert json.loads((out / "4.1_ke10k" / "metrics.json").read_text())["status"] == "complete"
 
 
@@ -284,19 +287,3 @@ def test_reused_plant_with_table_files_jumps_and_chirps():
     for f, o in zip(fresh, out):
         assert o.status == "complete"
         assert (o.metrics["max_abs_ef"], o.metrics["t_contact"]) == (f["max_abs_ef"], f["t_contact"])
-
-
-def test_the_pipe_from_the_child_holds_many_chunks():
-    """The child's loop must not wait on the parent while the Recorder works on a batch: the
-    pipe holds PIPE_BYTES (about 22 chunks of 256 rows) where Linux allows it."""
-    import fcntl
-    import sys
-    from fatcosim.engine import child
-    if not sys.platform.startswith("linux"):
-        pytest.skip("F_SETPIPE_SZ is Linux's")
-    limit = int(open("/proc/sys/fs/pipe-max-size").read())
-    with child.ChildRunner() as r:
-        r._start()
-        size = fcntl.fcntl(r.proc.stdout.fileno(), fcntl.F_GETPIPE_SZ)
-    assert size == min(child.PIPE_BYTES, limit) if limit >= child.PIPE_BYTES else size >= 65536
-    assert child.PIPE_BYTES >= 20 * 256 * 23 * 8  # 20 chunks of 23 doubles a row

@@ -10,7 +10,19 @@ command line, or a Dask task on a worker) only talks to it over a pipe:
   runs: between runs the instance is reset (fmi2Reset / fmi3Reset) and initialised
   with the next run's parameters; a new instance is made only when the FMU or its
   variable mapping changes, or after a Fatal status.
-- The child streams the samples back in chunks as the run goes, then the run's end.
+- The child writes every recorded row into a shared-memory ring the parent made
+  (`fatcosim.engine.ring`), published as soon as it is made; the parent takes the rows as
+  the run goes, and once more after the child ended, whatever the way: a crash, an
+  ``_exit`` or a kill after a hang loses at most the step in progress.
+- Nothing the child sends is ever executed: the messages (the plant's facts, the run's
+  end) are JSON, the samples plain float64 rows. The scenario goes to the child as data
+  too (`fatcosim.scenario.schema.scenario_to_dict`, validated again there).
+- The child's plants are keyed by the FMU's content (a digest of the file), never by its
+  path or name. An FMU that cannot be unloaded cleanly (a Python-based one, PythonFMU:
+  its binary runs the slave module in the process's own interpreter, which keeps the
+  module imported by its class name) gets a child of its own: a child that has loaded such
+  an FMU loads no other FMU, and such an FMU is never loaded by a child that has loaded
+  another (:func:`fmu_facts`).
 - If the child dies, the run is ``crashed`` (with the signal or exit status); if it
   overruns its wall-clock budget it is killed and the run is ``timeout``; an
   interruption (:meth:`ChildRunner.interrupt`) is forwarded as SIGINT and the run ends
@@ -18,15 +30,17 @@ command line, or a Dask task on a worker) only talks to it over a pipe:
   back). In every case what arrived is kept, and the next run gets a fresh child.
 
 The child is in its own session (a Ctrl-C on the terminal reaches only the parent,
-which forwards it), its stdout is the protocol (the FMU's own prints go to stderr),
+which forwards it), its stdout is the message channel (the FMU's own prints go to stderr),
 its address space is limited (``FATCOSIM_CHILD_MEMORY_MB``, default 4096) and it exits
 when its parent is gone, so it never outlives the process that started it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
-import pickle
+import re
 import select
 import signal
 import struct
@@ -38,46 +52,47 @@ import time
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["ChildRunner", "ChildResult", "run_isolated", "all_runners"]
+__all__ = ["ChildRunner", "ChildResult", "run_isolated", "all_runners", "fmu_facts"]
 
 _HEADER = struct.Struct("<Q")
 #: Seconds a plant has to give control back after an interruption before it is killed.
 GRACE_S = 3.0
-_SLICE_S = 0.2
+#: The parent takes the ring's rows at least this often while a run goes [s].
+POLL_S = 0.01
+#: The longest a new child may take to be ready before runs are sent anyway [s].
+START_S = 60.0
+#: The largest message either side accepts [bytes] (a run's end with its log is some kB).
+MAX_MESSAGE = 64 << 20
 
 
 # --------------------------------------------------------------------------- framing
 
 
+def _plain(obj):
+    """JSON for what json does not know: numpy scalars and arrays, paths."""
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not plain data")
+
+
 def _write_frame(fd: int, obj) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    """One message: a length, then ``obj`` as JSON (NaN and infinities included)."""
+    data = json.dumps(obj, default=_plain, separators=(",", ":")).encode()
     view = memoryview(_HEADER.pack(len(data)) + data)
     while view:
         n = os.write(fd, view)
         view = view[n:]
 
 
-#: Bytes the pipe from the child holds (Linux's limit for a user, /proc/sys/fs/pipe-max-size).
-PIPE_BYTES = 1 << 20
-
-
-def _widen_pipe(fd: int) -> int:
-    """Let the pipe from the child hold :data:`PIPE_BYTES` (about 22 chunks of 256 rows) where the
-    system allows it, instead of the default 64 kB (one chunk): while the parent's Recorder works
-    on a batch (about 10 ms for 4096 rows), the child's loop keeps running instead of waiting to
-    write. Returns the pipe's size (unchanged where it cannot be set)."""
-    import fcntl
-    try:
-        return fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
-    except (AttributeError, OSError):  # not Linux, or above the system's limit
-        try:
-            return fcntl.fcntl(fd, fcntl.F_GETPIPE_SZ)
-        except (AttributeError, OSError):
-            return 0
+class ProtocolError(EOFError):
+    """The other side sent something that is not a message of ours (treated as its end)."""
 
 
 class _FrameReader:
-    """Reads length-prefixed pickles from a file descriptor, never blocking past a deadline."""
+    """Reads length-prefixed JSON messages (lists ``[kind, ...]``) from a file descriptor,
+    never blocking past a deadline. Only data comes out: nothing read is executed."""
 
     def __init__(self, fd: int) -> None:
         self.fd = fd
@@ -87,11 +102,19 @@ class _FrameReader:
         if len(self.buf) < _HEADER.size:
             return None
         (n,) = _HEADER.unpack_from(self.buf)
+        if n > MAX_MESSAGE:
+            raise ProtocolError(f"a message of {n} bytes")
         if len(self.buf) < _HEADER.size + n:
             return None
         data = bytes(self.buf[_HEADER.size:_HEADER.size + n])
         del self.buf[:_HEADER.size + n]
-        return pickle.loads(data)
+        try:
+            msg = json.loads(data)
+        except ValueError:
+            raise ProtocolError("a message that is not JSON") from None
+        if not (isinstance(msg, list) and msg and isinstance(msg[0], str)):
+            raise ProtocolError("a message without its kind")
+        return msg
 
     def next(self, wait: float):
         """The next message, or None when nothing complete arrived within ``wait`` seconds.
@@ -144,6 +167,41 @@ def _signal_name(sig: int) -> str:
         return f"signal {sig}"
 
 
+_FACTS: dict = {}
+_GENERATION_TOOL = re.compile(rb'generationTool\s*=\s*"([^"]*)"')
+
+
+def fmu_facts(path: str | Path) -> tuple[str, bool]:
+    """``(digest, unloadable)`` of an FMU file: the SHA-256 of its bytes, and whether it cannot
+    be unloaded cleanly from a process (a Python-based FMU: PythonFMU's ``resources/slavemodule.txt``
+    or ``resources/pythonfmu/``, or a ``generationTool`` naming PythonFMU). Cached by the
+    file's path, size and modification time."""
+    import zipfile
+
+    path = Path(path)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    facts = _FACTS.get(key)
+    if facts is None:
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        unloadable = False
+        try:
+            with zipfile.ZipFile(path) as z:
+                names = z.namelist()
+                unloadable = any(n == "resources/slavemodule.txt" or n.startswith("resources/pythonfmu/")
+                                 for n in names)
+                if not unloadable and "modelDescription.xml" in names:
+                    m = _GENERATION_TOOL.search(z.read("modelDescription.xml")[:4096])
+                    unloadable = bool(m and b"pythonfmu" in m.group(1).lower())
+        except (zipfile.BadZipFile, OSError, KeyError):  # not an FMU: the child says so
+            pass
+        facts = _FACTS[key] = (h.hexdigest(), unloadable)
+    return facts
+
+
 class ChildRunner:
     """A child process that runs scenarios, one at a time (see the module docstring).
 
@@ -158,6 +216,9 @@ class ChildRunner:
         self._interrupt = False
         self.busy = False
         self.runs_served = 0
+        self.ring = None  # the shared ring of rows (made with the first child)
+        self.loaded: set[str] = set()  # digests of the FMUs the current child has loaded
+        self.unloadable = False  # the current child has loaded an FMU that cannot be unloaded
         with _RUNNERS_LOCK:
             _RUNNERS.add(self)
 
@@ -165,12 +226,26 @@ class ChildRunner:
     def _start(self) -> None:
         self._stderr = tempfile.TemporaryFile(prefix="fatcosim-child-")
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child"],
+        if self.ring is None:
+            from .ring import SampleRing
+            self.ring = SampleRing()
+        self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child", str(self.ring.fd)],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
-                                     start_new_session=True, env=env, close_fds=True)
-        _widen_pipe(self.proc.stdout.fileno())
+                                     start_new_session=True, env=env, close_fds=True,
+                                     pass_fds=(self.ring.fd,))
         self._reader = _FrameReader(self.proc.stdout.fileno())
         self.runs_served = 0
+        self.loaded, self.unloadable = set(), False
+        # wait for the child's imports (a run's timeout counts from here, not from the
+        # interpreter's start, which takes seconds on a loaded machine)
+        end = time.monotonic() + START_S
+        while time.monotonic() < end and not self._interrupt:
+            try:
+                msg = self._reader.next(POLL_S * 10)
+            except EOFError:
+                return
+            if msg is not None:
+                return
 
     def _kill(self) -> int | None:
         """Kill the child (if alive) and reap it; its exit status."""
@@ -207,17 +282,13 @@ class ChildRunner:
 
     def close(self) -> None:
         """Stop the child (it is also stopped when this process exits)."""
-        p = self.proc
-        if p is not None and p.poll() is None:
-            try:
-                _write_frame(p.stdin.fileno(), ("quit",))
-                p.wait(timeout=2)
-            except (OSError, subprocess.TimeoutExpired, ValueError):
-                pass
-        self._kill()
+        self.close_child()
         if self._stderr is not None:
             self._stderr.close()
             self._stderr = None
+        if self.ring is not None:
+            self.ring.close()
+            self.ring = None
         with _RUNNERS_LOCK:
             _RUNNERS.discard(self)
 
@@ -237,42 +308,81 @@ class ChildRunner:
             except OSError:
                 pass
 
+    def _fresh_child_for(self, digest: str, unloadable: bool) -> bool:
+        """True when the FMU ``digest`` must not be loaded by the current child: it has loaded
+        an FMU that cannot be unloaded and this is another one, or this one cannot be
+        unloaded and the child has loaded another FMU."""
+        if not self.loaded or digest in self.loaded:
+            return False
+        return self.unloadable or unloadable
+
     # one run
     def run(self, scenario, fmu: str | Path, on_chunk: Callable | None = None,
-            timeout: float | None = None, chunk: int | None = None) -> ChildResult:
-        """Run ``scenario`` on the plant ``fmu`` in the child; ``on_chunk(rows)`` for each chunk.
+            timeout: float | None = None) -> ChildResult:
+        """Run ``scenario`` on the plant ``fmu`` in the child; ``on_chunk(rows)`` for the rows
+        taken from the ring (at least every :data:`POLL_S` s while rows come).
 
         Never raises for what the plant does; see :class:`ChildResult`.
         """
-        from .master import CHUNK
+        from ..scenario.schema import scenario_to_dict
 
-        t0 = time.monotonic()
+        t0 = begun = time.monotonic()
         self._interrupt = False
+        try:
+            digest, unloadable = fmu_facts(fmu)
+        except OSError as exc:  # the child reports a missing FMU in its own words
+            digest, unloadable = f"unreadable:{fmu}:{exc.errno}", False
+        if self.proc is not None and self._fresh_child_for(digest, unloadable):
+            self.close_child()
         if self.proc is None or self.proc.poll() is not None:
             self._kill()
             self._start()
-        job = {"scenario": scenario, "fmu": str(fmu), "chunk": chunk or CHUNK}
+            begun = time.monotonic()  # the run's timeout counts from the child's being ready
+        job = {"scenario": scenario_to_dict(scenario), "fmu": str(fmu), "digest": digest}
         start: dict = {}
         self.busy = True
+        ring = self.ring
+        ring.reset()
+
+        def take():
+            rows = ring.take()
+            if rows is not None and on_chunk is not None:
+                on_chunk(rows)
+
         try:
             try:
-                _write_frame(self.proc.stdin.fileno(), ("run", job))
+                _write_frame(self.proc.stdin.fileno(), ["run", job])
             except OSError:  # the child died between runs
                 self._kill()
                 self._start()
-                _write_frame(self.proc.stdin.fileno(), ("run", job))
-            deadline = t0 + timeout if timeout else None
+                _write_frame(self.proc.stdin.fileno(), ["run", job])
+            self.loaded.add(digest)
+            self.unloadable = self.unloadable or unloadable
+            deadline = begun + timeout if timeout else None
             interrupted_at = None
             while True:
                 if self._interrupt and interrupted_at is None:
                     interrupted_at = last_signal = time.monotonic()
                     self.interrupt()
                 try:
-                    msg = self._reader.next(_SLICE_S)
-                except EOFError:
+                    take()
+                    msg = self._reader.next(POLL_S)
+                    if msg is not None and msg[0] != "start":
+                        take()  # every row the child published before its last message
+                except (EOFError, ValueError) as exc:  # the child ended, or sent what is not ours
+                    broken = not type(exc) is EOFError
+                    if broken:
+                        self._kill()
                     rc = self.proc.wait() if self.proc is not None else None
+                    try:
+                        take()  # the ring outlives the child: every row it published
+                    except ValueError:
+                        pass
                     tail = self._stderr_tail()
                     self._kill()
+                    if broken:
+                        return ChildResult(kind="crashed", start=start, wall=time.monotonic() - t0,
+                                           reason=f"plant process broke the protocol ({exc}) and was killed")
                     if interrupted_at is not None:
                         return ChildResult(kind="interrupted", start=start, wall=time.monotonic() - t0,
                                            reason="interrupted by the user (the plant process ended)")
@@ -287,32 +397,50 @@ class ChildRunner:
                         self.interrupt()
                     if interrupted_at is not None and now > interrupted_at + GRACE_S:
                         self._kill()
+                        take()
                         return ChildResult(kind="interrupted", start=start, wall=now - t0,
                                            reason=f"interrupted by the user (the plant did not give control "
                                                   f"back within {GRACE_S:g} s and was killed)")
                     if deadline is not None and now > deadline:
                         self._kill()
+                        take()
                         return ChildResult(kind="timeout", start=start, wall=now - t0,
                                            reason=f"run.timeout = {timeout:g} s of wall-clock time exceeded; "
                                                   "the plant process was killed")
                     continue
-                kind = msg[0]
-                if kind == "chunk":
-                    if on_chunk is not None:
-                        on_chunk(msg[1])
-                elif kind == "start":
-                    start = msg[1]
-                elif kind == "done":
+                kind, body = msg[0], msg[1] if len(msg) > 1 else None
+                if kind == "ready":  # a child that took longer than START_S to start
+                    continue
+                if kind == "start" and isinstance(body, dict):
+                    start = body
+                elif kind == "done" and isinstance(body, dict):
                     self.runs_served += 1
-                    return ChildResult(kind="done", start=start, info=msg[1], wall=now - t0)
-                elif kind == "failed":
+                    return ChildResult(kind="done", start=start, info=body, wall=now - t0)
+                elif kind == "failed" and isinstance(body, str):
                     self.runs_served += 1
-                    if interrupted_at is not None and "interrupted" in msg[1]:
+                    if interrupted_at is not None and "interrupted" in body:
                         return ChildResult(kind="interrupted", start=start, wall=now - t0,
                                            reason="interrupted by the user (before the loop began)")
-                    return ChildResult(kind="failed", start=start, reason=msg[1], wall=now - t0)
+                    return ChildResult(kind="failed", start=start, reason=body, wall=now - t0)
+                else:
+                    self._kill()
+                    take()
+                    return ChildResult(kind="crashed", start=start, wall=time.monotonic() - t0,
+                                       reason=f"plant process broke the protocol (an unknown message "
+                                              f"{kind!r}) and was killed")
         finally:
             self.busy = False
+
+    def close_child(self) -> None:
+        """Stop the current child (the next run starts a fresh one; the ring stays)."""
+        p = self.proc
+        if p is not None and p.poll() is None:
+            try:
+                _write_frame(p.stdin.fileno(), ["quit"])
+                p.wait(timeout=2)
+            except (OSError, subprocess.TimeoutExpired, ValueError):
+                pass
+        self._kill()
 
 
 def run_isolated(runner: ChildRunner, scenario, fmu: str | Path, recorder,
@@ -401,18 +529,18 @@ def _send(fd: int, obj) -> None:
 
 
 class _PlantPool:
-    """The child's loaded plants: one per FMU file and variable mapping, reset between runs."""
+    """The child's loaded plants: one per FMU content (its digest) and variable mapping,
+    reset between runs."""
 
     def __init__(self) -> None:
         self.plants: dict = {}
 
-    def get(self, scenario, path: Path):
+    def get(self, scenario, path: Path, digest: str):
         from ..scenario.schema import env_parameters
         from .master import open_plant
 
-        st = path.stat()
         pc = scenario.plant
-        key = (str(path), st.st_mtime_ns, st.st_size, tuple(sorted(pc.variables.items())),
+        key = (digest, tuple(sorted(pc.variables.items())),
                tuple(sorted(pc.parameter_names.items())), getattr(pc, "interface", None), getattr(pc, "rtol", None))
         from ..plant.fmu import PlantError
 
@@ -439,41 +567,46 @@ class _PlantPool:
                 del self.plants[key]
 
 
-def _serve_run(job: dict, out: int, pool: _PlantPool) -> None:
+def _serve_run(job: dict, out: int, pool: _PlantPool, ring) -> None:
     from ..plant.fmu import PlantError
+    from ..scenario.schema import scenario_from_dict
     from .master import run_stream
 
-    scenario, path = job["scenario"], Path(job["fmu"])
     try:
         _State.running = True
         try:
-            plant = pool.get(scenario, path)
-            _send(out, ("start", {"has_truth": len(plant.output_names) > 9, "fmi_version": plant.fmi_version,
+            scenario = scenario_from_dict(job["scenario"], force=True)
+            path = Path(job["fmu"])
+            plant = pool.get(scenario, path, job["digest"])
+            _send(out, ["start", {"has_truth": len(plant.output_names) > 9, "fmi_version": plant.fmi_version,
                                   "environment_sent": plant.environment_sent, "notes": list(plant.notes),
-                                  "interface": plant.interface}))
-            info = run_stream(scenario, lambda rows: _send(out, ("chunk", rows)), fmu=path, plant=plant,
-                              chunk=job["chunk"])
+                                  "interface": plant.interface}])
+            info = run_stream(scenario, None, fmu=path, plant=plant, ring=ring)
         finally:
             _State.running = False
     except KeyboardInterrupt:  # between the loop's end and here
         pool.discard_broken()
-        _send(out, ("failed", "run failed: interrupted outside the loop"))
+        _send(out, ["failed", "run failed: interrupted outside the loop"])
     except PlantError as exc:
         pool.discard_broken()
-        _send(out, ("failed", " ".join(str(exc).split())))
+        _send(out, ["failed", " ".join(str(exc).split())])
     except MemoryError:
         pool.discard_broken()
-        _send(out, ("failed", "run failed: out of memory (FATCOSIM_CHILD_MEMORY_MB)"))
+        _send(out, ["failed", "run failed: out of memory (FATCOSIM_CHILD_MEMORY_MB)"])
     except Exception as exc:  # a bug or a bad input: this run's failure, the child lives on
         pool.discard_broken()
-        _send(out, ("failed", f"run failed: {type(exc).__name__}: {' '.join(str(exc).split())}"))
+        _send(out, ["failed", f"run failed: {type(exc).__name__}: {' '.join(str(exc).split())}"])
     else:
         pool.discard_broken()
-        _send(out, ("done", info))
+        _send(out, ["done", info])
 
 
-def serve() -> None:
-    """The child's main loop: read run requests on stdin, answer on (the original) stdout."""
+def serve(ring_fd: int) -> None:
+    """The child's main loop: read run requests on stdin, answer on (the original) stdout,
+    the rows into the ring whose file descriptor is ``ring_fd``."""
+    from .ring import SampleRing
+
+    ring = SampleRing(fd=ring_fd)
     out = os.dup(1)
     os.dup2(2, 1)  # the FMU's prints must not corrupt the protocol
     sys.stdout = sys.stderr
@@ -481,8 +614,12 @@ def serve() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
     _limit_memory()
+    from . import master  # noqa: F401  (the imports a run needs, before saying ready)
+    from ..scenario import schema  # noqa: F401
+
     reader = _FrameReader(0)
     pool = _PlantPool()
+    _send(out, ["ready"])
     while True:
         try:
             msg = reader.next(3600.0)
@@ -494,11 +631,11 @@ def serve() -> None:
             continue
         if msg[0] == "quit":
             break
-        if msg[0] == "run":
-            _serve_run(msg[1], out, pool)
+        if msg[0] == "run" and len(msg) > 1 and isinstance(msg[1], dict):
+            _serve_run(msg[1], out, pool, ring)
     for plant in pool.plants.values():
         plant.close()
 
 
 if __name__ == "__main__":
-    serve()
+    serve(int(sys.argv[1]))

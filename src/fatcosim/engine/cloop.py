@@ -13,10 +13,12 @@ Why: the Python loop costs about 9 us per step with the C controller, 2.5 times 
 own empty loop, and most of it is the interpreter between the foreign calls (the checks,
 the row, three ctypes calls into the FMU). In C a step costs what the plant and the
 controller cost (benchmarks/bench_loop.py). Python keeps what only it can do, between
-chunks of :data:`fatcosim.engine.master.CHUNK` samples: the streamed rows go to the sink
-(so a crash loses at most one chunk, as before), progress, Ctrl-C and SIGTERM (the C loop
-hands back control after 20 ms of wall time even when a slow plant has not filled the
-chunk yet), and the error messages.
+calls: progress, Ctrl-C and SIGTERM (the C loop hands back control after 20 ms of wall
+time even when a slow plant has not filled its ring yet), and the error messages. The C
+loop writes each row into a ring (`fatcosim.engine.ring`) and publishes it at once: in
+the plant's child process the ring is shared with the parent, which takes the rows as they
+come (a crash loses at most the step in progress); in one process it is a private ring of
+:data:`fatcosim.engine.master.CHUNK` rows that the loop empties into the sink.
 
 A crash inside the plant costs the process either way (the same call from C as from
 ctypes), which is what the engine's child processes are for.
@@ -33,6 +35,7 @@ from ..control.fast import FastFATController, KernelUnavailable, load_kernel
 from ..control.sensed import SensedController
 from ..plant.fmu import FMUPlant
 from .derived import MEASURED
+from .ring import SampleRing
 
 __all__ = ["CLoop", "LoopUnavailable", "why_not", "load_loop"]
 
@@ -56,7 +59,8 @@ class _FatLoop(ctypes.Structure):
         ("ctl", _V), ("ctl_step", _V), ("f_m", _D),
         ("t0", _D), ("h", _D), ("max_f", _D), ("max_tau", _D), ("max_pos", _D),
         ("n", _L), ("N", _L), ("ix_e", _I), ("ik_e", _I),
-        ("rows", _V), ("filled", _L), ("capacity", _L), ("max_wall_s", _D),
+        ("rows", _V), ("head", _V), ("tail", _V), ("filled", _L), ("capacity", _L), ("slot", _L),
+        ("max_wall_s", _D),
         ("stop", _I), ("fmi_status", _I), ("fmi_function", _I), ("pad0_", _I),
         ("fail_t", _D), ("fail_h", _D),
         ("event", _B), ("term", _B), ("early", _B), ("pad1_", _B), ("last_time", _D),
@@ -145,15 +149,19 @@ class CLoop:
     limits : (float, float, float)
         ``run.max_force``, ``run.max_torque``, ``run.max_position_error``.
     chunk : int
-        Rows per buffer.
+        Rows of the private ring made when no ``ring`` is given (:meth:`take` empties it).
     max_wall_s : float
-        A call of :meth:`run` returns after this much wall time even if the buffer is not
+        A call of :meth:`run` returns after this much wall time even if the ring is not
         full (0: only when full), so that signals and progress are seen in time however
         slow the plant is.
+    ring : SampleRing, optional
+        The ring to write the rows into (`fatcosim.engine.ring`: shared with the parent
+        process, which takes them as they are published).
     """
 
     def __init__(self, ctl, plant: FMUPlant, t0: float, h: float, N: int,
-                 limits: tuple[float, float, float], chunk: int, max_wall_s: float = 0.02) -> None:
+                 limits: tuple[float, float, float], chunk: int, max_wall_s: float = 0.02,
+                 ring: SampleRing | None = None) -> None:
         self._run = load_loop()
         self.ctl, self.plant, self.law = ctl, plant, ctl.law
         L = self.state = _FatLoop()
@@ -176,14 +184,12 @@ class CLoop:
         names = plant.output_names
         L.ix_e = names.index("x_e") if "x_e" in names else -1
         L.ik_e = names.index("k_e") if "k_e" in names else -1
-        self.chunk = int(chunk)
         L.max_wall_s = max_wall_s
-        self._new_buffer()
-
-    def _new_buffer(self) -> None:
-        self.buffer = np.empty((self.chunk, len(MEASURED)))
-        L = self.state
-        L.rows, L.filled, L.capacity = self.buffer.ctypes.data, 0, self.chunk
+        self.ring = ring if ring is not None else SampleRing(int(chunk), shared=False)
+        r = self.ring
+        r.start()
+        L.rows, L.head, L.tail = r.rows_address, r.head_address, r.tail_address
+        L.filled, L.capacity, L.slot = r.written, r.capacity, r.written % r.capacity
 
     @property
     def n_done(self) -> int:
@@ -191,25 +197,26 @@ class CLoop:
         return self.state.n
 
     def run(self) -> int:
-        """Record samples until the buffer is full, the run stops or ``max_wall_s`` has passed;
+        """Record samples until the ring is full, the run stops or ``max_wall_s`` has passed;
         the stop code (``RUNNING``: the run goes on)."""
-        return self._run(self._addr)
+        stop = self._run(self._addr)
+        self.ring.synced(self.state.filled)
+        return stop
 
     @property
     def full(self) -> bool:
-        """True when the buffer holds ``chunk`` rows."""
-        return self.state.filled >= self.chunk
+        """True when the ring holds as many rows as it can (none taken since)."""
+        return self.ring.waiting >= self.ring.capacity
 
     def take(self) -> np.ndarray:
-        """The rows recorded since the last take (a fresh buffer follows)."""
-        rows = self.buffer[: self.state.filled]
-        self._new_buffer()
-        return rows
+        """The rows recorded since the last take (of the private ring)."""
+        rows = self.ring.take()
+        return rows if rows is not None else np.empty((0, len(MEASURED)))
 
     @property
     def filled(self) -> int:
-        """Rows in the buffer not yet taken."""
-        return self.state.filled
+        """Rows in the ring not yet taken."""
+        return self.ring.waiting
 
     def after_stop(self, stop: int) -> str | None:
         """The Python loop's ``reason`` for a stop (raises the plant's `PlantError` for an FMI failure).

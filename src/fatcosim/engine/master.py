@@ -26,7 +26,8 @@ __all__ = ["run_scenario", "run_stream", "run_metrics", "resolve_fmu", "make_con
 Progress = Callable[[int, int], None]
 Sink = Callable[[np.ndarray], None]
 
-#: Samples per streamed chunk (45 kB of rows; what a crash can lose at most).
+#: Samples per chunk handed to the sink of an in-process run (45 kB of rows). The runs in a
+#: plant's child process publish every row as it is made instead (`fatcosim.engine.ring`).
 CHUNK = 256
 
 
@@ -144,10 +145,11 @@ def open_plant(scenario: Scenario, path: Path) -> FMUPlant:
                     **interface_options(path, pc.interface, pc.rtol))
 
 
-def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
+def run_stream(scenario: Scenario, sink: Sink | None, *, fmu: str | Path | None = None,
                progress: Progress | None = None, plant: FMUPlant | None = None,
-               chunk: int = CHUNK, loop: str = "auto") -> dict:
-    """The co-simulation loop: run one scenario, handing the samples to ``sink`` in chunks.
+               chunk: int = CHUNK, loop: str = "auto", ring=None) -> dict:
+    """The co-simulation loop: run one scenario, handing the samples to ``sink`` in chunks
+    (or each one to a shared ``ring`` as it is made).
 
     Each sample is one row of :data:`fatcosim.engine.derived.MEASURED` (what is measured
     or cannot be recomputed); ``sink`` gets a 2-D array of up to ``chunk`` rows as the run
@@ -173,6 +175,10 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
         closes it). Default: one is made and freed here.
     loop : {"auto", "python"}
         ``"python"`` runs the Python loop whatever the law (for comparisons and benchmarks).
+    ring : SampleRing, optional
+        Write every row into this ring (`fatcosim.engine.ring`) and publish it at once,
+        instead of calling ``sink`` (which is then unused): what the plant's child process
+        does, so that its parent has every row but the one in progress whatever happens.
 
     Returns
     -------
@@ -214,9 +220,9 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
             why = why_not(ctl, plant)
         loop0 = _time.perf_counter()
         if why is None:
-            _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state)
+            _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring)
         else:
-            _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state)
+            _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring)
     except PlantError as exc:
         if state["n_done"] == 0:
             raise
@@ -248,24 +254,30 @@ def run_stream(scenario: Scenario, sink: Sink, *, fmu: str | Path | None = None,
             "interface": plant.interface, "log": list(plant.log), "run_info": run_info}
 
 
-def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state):
-    """The loop in C (`fatcosim.engine.cloop`): a chunk of samples per call; the sink, progress
-    and signals between chunks. Fills ``state`` as :func:`_python_loop` does."""
+def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring=None):
+    """The loop in C (`fatcosim.engine.cloop`): samples until its ring is full or 20 ms have
+    passed per call; the sink (or, with a shared ``ring``, waiting for its reader), progress
+    and signals between calls. Fills ``state`` as :func:`_python_loop` does."""
     from .cloop import CLoop, RUNNING
+    from .ring import FULL_WAIT_S
 
-    loop = CLoop(ctl, plant, t0, h, N, limits, chunk)
+    loop = CLoop(ctl, plant, t0, h, N, limits, chunk, ring=ring)
 
     def flush():
         if loop.filled:
             sink(loop.take())
-    state["flush"] = flush
+    if ring is None:
+        state["flush"] = flush
     stride = max(1, N // 100)
     next_progress = 0
     try:
         while True:
             stop = loop.run()  # returns at least every 20 ms: signals are seen in time
             state["n_done"] = n_done = loop.n_done
-            if loop.full or stop != RUNNING:
+            if ring is not None:  # the parent takes the rows; a full ring waits for it
+                if stop == RUNNING and loop.full:
+                    _time.sleep(FULL_WAIT_S)
+            elif loop.full or stop != RUNNING:
                 flush()
             if stop != RUNNING:
                 reason = loop.after_stop(stop)  # raises PlantError for a failed plant call
@@ -281,15 +293,16 @@ def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state):
         ctl.f_true = ctl.f_m = loop.state.f_m
 
 
-def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state):
+def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring=None):
     """The loop in Python, one sample at a time: the definition the C loop repeats.
 
     The master samples the plant's outputs at t_n = t0 + n h, calls the controller, and
     holds its torques over [t_n, t_n + h] (zero-order hold). The run stops, keeping the
     sample, when a measurement or a torque is not finite or exceeds its limit, or when the
     position error does. ``y`` holds the plant's first outputs. Samples go to ``sink`` every
-    ``chunk`` rows; ``state["flush"]`` hands over the rest. ``state`` gets ``n_done`` as the
-    loop goes, and ``reason`` and ``t_fail`` when it stops early.
+    ``chunk`` rows; ``state["flush"]`` hands over the rest (with a ``ring``: each row into
+    it as it is made). ``state`` gets ``n_done`` as the loop goes, and ``reason`` and
+    ``t_fail`` when it stops early.
     """
     max_f, max_tau, max_pos = limits
     # one flat buffer of C doubles, a row per sample, handed to the sink every `chunk` rows:
@@ -301,9 +314,14 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state):
         if len(buf[0]):
             rows, buf[0] = buf[0], array("d")
             sink(np.frombuffer(rows, dtype=float).reshape(-1, width))
-    state["flush"] = flush
-    append_row = buf[0].extend
-    last_in_chunk = chunk - 1
+    if ring is None:
+        state["flush"] = flush
+        append_row = buf[0].extend
+        last_in_chunk = chunk - 1
+    else:
+        ring.start()
+        append_row = ring.put
+        chunk, last_in_chunk = N + 2, -1  # never a chunk: every row is published by put
     names = plant.output_names
     ix_e = names.index("x_e") if "x_e" in names else None
     ik_e = names.index("k_e") if "k_e" in names else None

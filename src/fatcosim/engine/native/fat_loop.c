@@ -18,7 +18,7 @@
 static void record(FatLoop *L, double t, double tau1, double tau2) {
     const FatState *s = L->ctl;
     const double *y = L->y;
-    double *r = L->rows + L->filled * FL_WIDTH;
+    double *r = L->rows + L->slot * FL_WIDTH;
     r[0] = t;
     for (int i = 0; i < 9; i++) r[1 + i] = y[i];
     r[10] = L->ix_e >= 0 ? y[L->ix_e] : NAN;
@@ -35,7 +35,9 @@ static void record(FatLoop *L, double t, double tau1, double tau2) {
     r[20] = tau2;
     r[21] = s->contact ? 1.0 : 0.0;
     r[22] = L->f_m;
+    if (++L->slot == L->capacity) L->slot = 0;
     L->filled++;
+    __atomic_store_n(L->head, L->filled, __ATOMIC_RELEASE); /* the row is complete: publish it */
 }
 
 static int fmi_failed(FatLoop *L, int function, int status, double t, double h) {
@@ -93,7 +95,7 @@ static double now_s(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Run samples from L->n until the row buffer is full, the run stops, or (max_wall_s > 0)
+/* Run samples from L->n until the ring is full, the run stops, or (max_wall_s > 0)
    that much wall time has passed, so that Python sees signals in time even with a slow
    plant; L->stop says why (FL_RUNNING: full or out of time). Returns L->stop. */
 API int fl_run(FatLoop *L) {
@@ -101,7 +103,7 @@ API int fl_run(FatLoop *L) {
     double *y = L->y;
     const double deadline = L->max_wall_s > 0.0 ? now_s() + L->max_wall_s : 0.0;
     L->stop = FL_RUNNING;
-    for (int64_t k = 1; L->filled < L->capacity; k++) {
+    for (int64_t k = 1; L->filled - __atomic_load_n(L->tail, __ATOMIC_ACQUIRE) < L->capacity; k++) {
         if (deadline > 0.0 && k % 4 == 0 && now_s() >= deadline) break;
         const int64_t n = L->n;
         const double t = L->t0 + (double)n * L->h;
@@ -149,8 +151,8 @@ API long fl_layout(const char *name) {
     FIELD(vr_out); FIELD(y); FIELD(scale_idx); FIELD(scale_fo); FIELD(in_scale); FIELD(u);
     FIELD(fmi_version); FIELD(n_out); FIELD(n_scale); FIELD(has_in_scale); FIELD(ctl);
     FIELD(ctl_step); FIELD(f_m); FIELD(t0); FIELD(h); FIELD(max_f); FIELD(max_tau);
-    FIELD(max_pos); FIELD(n); FIELD(N); FIELD(ix_e); FIELD(ik_e); FIELD(rows); FIELD(filled);
-    FIELD(capacity); FIELD(max_wall_s); FIELD(stop); FIELD(fmi_status); FIELD(fmi_function); FIELD(pad0_);
+    FIELD(max_pos); FIELD(n); FIELD(N); FIELD(ix_e); FIELD(ik_e); FIELD(rows); FIELD(head); FIELD(tail); FIELD(filled);
+    FIELD(capacity); FIELD(slot); FIELD(max_wall_s); FIELD(stop); FIELD(fmi_status); FIELD(fmi_function); FIELD(pad0_);
     FIELD(fail_t); FIELD(fail_h); FIELD(event); FIELD(term); FIELD(early); FIELD(pad1_);
     FIELD(last_time);
     return -1;

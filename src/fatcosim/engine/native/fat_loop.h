@@ -20,7 +20,7 @@
 
 /* Why fl_run returned (FatLoop.stop). */
 enum {
-    FL_RUNNING = 0,          /* the buffer is full or the wall-time budget is spent; the run goes on */
+    FL_RUNNING = 0,          /* the ring is full or the wall-time budget is spent; the run goes on */
     FL_END = 1,              /* sample N was recorded: the run reached its end */
     FL_OUTPUT_NONFINITE = 2, /* a plant output is NaN or inf (recorded, no controller sample) */
     FL_FORCE = 3,            /* |f_e| > max_f (recorded, no controller sample) */
@@ -61,9 +61,14 @@ typedef struct {
     int64_t n, N;                          /* next sample, last sample */
     int32_t ix_e, ik_e;                    /* output index of x_e, k_e, or -1 */
 
-    /* the recording: rows of FL_WIDTH doubles, engine/derived.py MEASURED order */
+    /* the recording: a ring of `capacity` rows of FL_WIDTH doubles (engine/derived.py MEASURED
+       order; engine/ring.py). After each row, `*head` = `filled` (rows written) is published with
+       release order; the reader publishes `*tail` (rows taken). The loop stops when the ring is
+       full (filled - *tail == capacity); `slot` is the row the next sample goes into. */
     double *rows;
-    int64_t filled, capacity;
+    int64_t *head;
+    const int64_t *tail;
+    int64_t filled, capacity, slot;
     double max_wall_s;                     /* return after this much wall time (0: only when full) */
 
     /* why the last call returned */
