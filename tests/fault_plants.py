@@ -11,7 +11,8 @@
 - ``oom``: doStep allocates memory without end from FAULT_T on (and aborts when malloc fails);
 - ``slow``: each doStep from FAULT_T on takes 20 ms of wall time (for the signal tests:
   a run that is still going when the signal comes, but gives control back);
-- ``crawl`` (not in KINDS, built on demand): each doStep takes 0.5 s of wall time.
+- ``crawl`` (not in KINDS, built on demand): each doStep takes 0.5 s of wall time, and
+  appends the wall-clock time it ended to the file named by ``$FATCOSIM_TEST_STAMPS``.
 
 ``at`` moves the fault to another time.
 """
@@ -38,8 +39,12 @@ _PATCH = {
     "nan": ("outputs", "if (m->time >= @T) m->out_f_e = NAN;"),
     "oom": ("advance", "if (m->time >= @T) for (;;) { char *p = malloc(1 << 20); if (!p) abort(); "
                        "memset(p, 1, 1 << 20); }"),
-    # a plant of 0.5 s a step (from t = 0 unless asked otherwise): rows must reach disk as they come
-    "crawl": ("advance", "if (m->time >= @T) { struct timespec ts = {0, 500000000L}; nanosleep(&ts, NULL); }"),
+    # 0.5 s of wall time a step, then the wall-clock time the step ended appended to the file
+    # $FATCOSIM_TEST_STAMPS (to measure how late each row reaches disk)
+    "crawl": ("advance", "if (m->time >= @T) { struct timespec ts = {0, 500000000L}; nanosleep(&ts, NULL); "
+                         "const char *fn = getenv(\"FATCOSIM_TEST_STAMPS\"); FILE *f = fn ? fopen(fn, \"a\") : NULL; "
+                         "if (f) { clock_gettime(CLOCK_REALTIME, &ts); "
+                         "fprintf(f, \"%.6f\\n\", (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec); fclose(f); } }"),
 }
 KINDS = tuple(k for k in _PATCH if k != "crawl")
 
@@ -48,7 +53,8 @@ def patch_model(src: str, kind: str, at: float = FAULT_T) -> str:
     """model.c with the fault ``kind`` injected from t = ``at``."""
     where, code = _PATCH[kind]
     code = code.replace("@T", repr(float(at)))
-    head = ("#define _POSIX_C_SOURCE 200809L\n#include <signal.h>\n#include <stdlib.h>\n#include <time.h>\n")
+    head = ("#define _POSIX_C_SOURCE 200809L\n#include <signal.h>\n#include <stdio.h>\n#include <stdlib.h>\n"
+            "#include <time.h>\n")
     if where == "advance":
         assert _ADVANCE in src and _DECLS in src
         i = src.index(_ADVANCE)

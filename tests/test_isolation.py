@@ -287,3 +287,72 @@ def test_reused_plant_with_table_files_jumps_and_chirps():
     for f, o in zip(fresh, out):
         assert o.status == "complete"
         assert (o.metrics["max_abs_ef"], o.metrics["t_contact"]) == (f["max_abs_ef"], f["t_contact"])
+
+
+@pytest.fixture(scope="module")
+def early_faults(tmp_path_factory) -> dict:
+    """The segv, exit and hang plants misbehaving from t = 0.25 s (the issue's reproduction)."""
+    from fault_plants import build_fault_fmu
+
+    out = tmp_path_factory.mktemp("early_faults")
+    return {kind: build_fault_fmu(kind, out, at=0.25) for kind in ("segv", "exit", "hang")}
+
+
+def test_a_fault_at_0_25_s_keeps_every_sample_before_it(tmp_path, early_faults, healthy, capsys):
+    """A crash, an exit or a hang in the step from t = 0.25 s loses only that step: the 251
+    samples t = 0 .. 0.25 s are in result.csv (main kept 0 of them: chunks of 256), equal to
+    the healthy run's."""
+    from fatcosim.engine.master import run_scenario
+
+    files = [_fault_file(tmp_path, k, early_faults[k]) for k in early_faults]
+    out = tmp_path / "out"
+    assert main(["run", *map(str, files), "--out", str(out), "--quiet", "--no-plots"]) == 1
+    capsys.readouterr()
+    ref = run_scenario(load_scenario(S40K, ["run.stop_time=0.25"])).columns
+    for kind in early_faults:
+        m = json.loads((out / f"fault_{kind}" / "metrics.json").read_text())
+        assert m["status"] == EXPECTED[kind][0], (kind, m["reason"])
+        cols = read_csv(out / f"fault_{kind}" / "result.csv")
+        assert len(cols["time"]) == 251 == m["steps"] + 1, kind
+        assert cols["time"][-1] == pytest.approx(0.25)
+        for name in ("time", "f_e", "tau1", "omega_sum"):  # the rows as recorded (CSV's 10 digits)
+            assert cols[name] == pytest.approx(ref[name], rel=1e-9, abs=1e-12), (kind, name)
+    assert not _children()
+
+
+def test_a_slow_plants_rows_reach_disk_as_they_come(tmp_path):
+    """A plant of 0.5 s a step: each row is in result.csv within 0.1 s of the end of the step
+    that made it (main wrote nothing before the end of the run). The plant stamps the
+    wall-clock time each step ends; this test polls the CSV every 5 ms."""
+    import subprocess
+    import sys
+    import time
+
+    from fault_plants import build_fault_fmu
+
+    fmu = build_fault_fmu("crawl", tmp_path / "fmus", at=0.0)
+    stamps = tmp_path / "stamps.txt"
+    out = tmp_path / "out"
+    env = dict(os.environ, FATCOSIM_TEST_STAMPS=str(stamps))
+    p = subprocess.Popen([sys.executable, "-m", "fatcosim.cli", "run", str(S40K), "--out", str(out), "--quiet",
+                          "--no-plots", "--set", f"plant.fmu='{fmu}'", "--set", "run.stop_time=0.008"],
+                         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    seen: dict[int, float] = {}  # rows on disk -> wall-clock time first seen
+    try:
+        while p.poll() is None:
+            for f in out.glob(".*.part-*/result.csv"):
+                rows = f.read_bytes().count(b"\n") - 1
+                if rows > 0 and rows not in seen:
+                    seen[rows] = time.time()
+            time.sleep(0.005)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.wait() == 0, p.stderr.read()
+    ended = [float(x) for x in stamps.read_text().split()]
+    assert len(ended) == 8  # steps 0 -> 1 .. 7 -> 8
+    # row k + 1 (t = (k + 1) ms) is made when step k has ended; it is on disk 0.1 s later at most
+    lags = [seen[k + 2] - ended[k] for k in range(7) if k + 2 in seen]
+    assert len(lags) == 7, sorted(seen)  # each row came on its own, before the next step ended
+    assert max(lags) <= 0.1, lags

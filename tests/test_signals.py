@@ -65,8 +65,8 @@ def test_run_stops_cleanly_on_a_signal(tmp_path, fault_fmus, sig, code):
     out = tmp_path / "out"
     p = _fatcosim("run", S40K, S40K.with_name("4.1_ke10k.toml"), "--out", out, "--quiet", "--no-plots",
                   "--set", f"plant.fmu='{fault_fmus['slow']}'")
-    # the first chunk (256 samples, t < 0.3 s) is written before the plant slows down
-    _wait_for(lambda: _slow_rows(out) >= 256, what="the first chunk")
+    # the 301 samples t = 0 .. 0.3 s are written before the plant slows down
+    _wait_for(lambda: _slow_rows(out) >= 301, what="the samples before the plant slows down")
     time.sleep(0.5)
     kids = _tree(p.pid)
     assert kids, "the run has a child process"
@@ -79,7 +79,7 @@ def test_run_stops_cleanly_on_a_signal(tmp_path, fault_fmus, sig, code):
     assert m["reason"] == f"interrupted by {signal.Signals(sig).name}"
     cols = read_csv(out / "4.1_ke40k" / "result.csv")
     # every sample up to the interruption: past the first chunk, not the whole run
-    assert 256 < len(cols["time"]) == m["steps"] + 1 < 601
+    assert 301 < len(cols["time"]) == m["steps"] + 1 < 601
     assert m["t_reached"] == pytest.approx(cols["time"][-1])
     assert not (out / "4.1_ke10k").exists()  # no further scenario started
     assert not [x for x in out.iterdir() if ".part-" in x.name]
@@ -89,7 +89,7 @@ def test_run_stops_cleanly_on_a_signal(tmp_path, fault_fmus, sig, code):
 def test_kill_9_leaves_no_folder_that_looks_complete(tmp_path, fault_fmus, plant_fmu):
     out = tmp_path / "out"
     p = _fatcosim("run", S40K, "--out", out, "--quiet", "--set", f"plant.fmu='{fault_fmus['slow']}'")
-    _wait_for(lambda: _slow_rows(out) >= 256, what="the first chunk")
+    _wait_for(lambda: _slow_rows(out) >= 301, what="the samples before the plant slows down")
     kids = _tree(p.pid)
     p.kill()
     p.wait(timeout=10)
@@ -98,7 +98,7 @@ def test_kill_9_leaves_no_folder_that_looks_complete(tmp_path, fault_fmus, plant
     parts = list(out.glob(".4.1_ke40k.part-*"))
     assert len(parts) == 1 and not (parts[0] / "metrics.json").exists()
     rows = read_csv(parts[0] / "result.csv")
-    assert len(rows["time"]) >= 256 and len(rows["time"]) % 256 == 0  # whole chunks only
+    assert len(rows["time"]) >= 301  # every row the child published, each one whole
     # the plant's process notices its parent is gone and exits (no orphan)
     _wait_for(lambda: not _alive(kids), 5, "the orphaned child to exit")
     # the next run into the same folder clears what the killed one left
@@ -136,7 +136,7 @@ def test_report_stops_cleanly_on_a_signal(tmp_path, fault_fmus, plant_fmu, sig, 
     s = summary["scenarios"]["slow"]
     assert s["status"] == "interrupted", s
     n = len(read_csv(out / "runs" / "slow" / "result.csv")["time"])
-    assert 256 < n < 601 and n == s["metrics"]["steps"] + 1
+    assert 301 < n < 601 and n == s["metrics"]["steps"] + 1
     assert f"**Interrupted** by {signal.Signals(sig).name}" in (out / "report.md").read_text()
     assert not [x for x in tmp_path.iterdir() if ".part-" in x.name]
     _wait_for(lambda: not _alive(kids), 15, "the workers and children to be gone")

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import hashlib
 import os
 import platform
 import shlex
@@ -40,7 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler",
+__all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler", "sha256",
            "fmi_headers_dir", "library"]
 
 _HERE = Path(__file__).resolve().parent
@@ -56,6 +55,26 @@ class NativeBuildError(RuntimeError):
     def __init__(self, message: str, stderr: str = "") -> None:
         super().__init__(message + (f"\n{stderr}" if stderr else ""))
         self.stderr = stderr
+
+
+def sha256(data: bytes = b""):
+    """A SHA-256 hash object (``update``, ``hexdigest``), from Python's own implementation
+    where it has one: ``hashlib`` loads OpenSSL's libcrypto, about 3 MB of every process
+    that imports it (the plant's child among them). The digests are the same.
+
+    Parameters
+    ----------
+    data : bytes
+        The first bytes to hash.
+    """
+    try:
+        from _sha2 import sha256 as make  # Python 3.12 and later
+    except ImportError:
+        try:
+            from _sha256 import sha256 as make  # Python 3.11
+        except ImportError:  # pragma: no cover - a build without them
+            from hashlib import sha256 as make
+    return make(data)
 
 
 def find_compiler(cc: str | None = None, error: Callable[[str], Exception] = NativeBuildError) -> list[str]:
@@ -121,7 +140,7 @@ class CLibrary:
 
     def path(self, folder: str | os.PathLike | None = None, cc: str | None = None) -> Path:
         """The library file for the current sources, flags and compiler (it may not exist yet)."""
-        digest = hashlib.sha256()
+        digest = sha256()
         for name in (*self.sources, *self.headers):
             digest.update(name.encode() + b"\0" + (Path(self.folder) / name).read_bytes() + b"\0")
         digest.update(" ".join((*find_compiler(cc), *self.cflags, sys.platform,

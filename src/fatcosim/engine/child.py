@@ -37,7 +37,6 @@ when its parent is gone, so it never outlives the process that started it.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -178,12 +177,14 @@ def fmu_facts(path: str | Path) -> tuple[str, bool]:
     file's path, size and modification time."""
     import zipfile
 
+    from ..native import sha256
+
     path = Path(path)
     st = path.stat()
     key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
     facts = _FACTS.get(key)
     if facts is None:
-        h = hashlib.sha256()
+        h = sha256()
         with open(path, "rb") as f:
             for block in iter(lambda: f.read(1 << 20), b""):
                 h.update(block)
@@ -344,10 +345,15 @@ class ChildRunner:
         ring = self.ring
         ring.reset()
 
-        def take():
+        def take() -> float:
+            """Hand on the rows published; how long to wait before the next look (soon when
+            the child is filling the ring fast, so that it does not wait for room)."""
             rows = ring.take()
-            if rows is not None and on_chunk is not None:
+            if rows is None:
+                return POLL_S
+            if on_chunk is not None:
                 on_chunk(rows)
+            return POLL_S if len(rows) < ring.capacity // 8 else 0.001
 
         try:
             try:
@@ -365,8 +371,7 @@ class ChildRunner:
                     interrupted_at = last_signal = time.monotonic()
                     self.interrupt()
                 try:
-                    take()
-                    msg = self._reader.next(POLL_S)
+                    msg = self._reader.next(take())
                     if msg is not None and msg[0] != "start":
                         take()  # every row the child published before its last message
                 except (EOFError, ValueError) as exc:  # the child ended, or sent what is not ours
