@@ -225,6 +225,8 @@ class ChildRunner:
 
     # lifecycle
     def _start(self) -> None:
+        if self._stderr is not None:  # the previous child's, read by now
+            self._stderr.close()
         self._stderr = tempfile.TemporaryFile(prefix="fatcosim-child-")
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         if self.ring is None:
@@ -326,6 +328,7 @@ class ChildRunner:
         Never raises for what the plant does; see :class:`ChildResult`.
         """
         from ..scenario.schema import scenario_to_dict
+        from .ring import RingError
 
         t0 = begun = time.monotonic()
         self._interrupt = False
@@ -355,6 +358,13 @@ class ChildRunner:
                 on_chunk(rows)
             return POLL_S if len(rows) < ring.capacity // 8 else 0.001
 
+        def take_rest() -> None:
+            """The rows the child published before it was killed or ended (the ring outlives it)."""
+            try:
+                take()
+            except RingError:
+                pass
+
         try:
             try:
                 _write_frame(self.proc.stdin.fileno(), ["run", job])
@@ -374,15 +384,12 @@ class ChildRunner:
                     msg = self._reader.next(take())
                     if msg is not None and msg[0] != "start":
                         take()  # every row the child published before its last message
-                except (EOFError, ValueError) as exc:  # the child ended, or sent what is not ours
-                    broken = not type(exc) is EOFError
+                except (EOFError, RingError) as exc:  # the child ended, or wrote what is not ours
+                    broken = type(exc) is not EOFError
                     if broken:
                         self._kill()
                     rc = self.proc.wait() if self.proc is not None else None
-                    try:
-                        take()  # the ring outlives the child: every row it published
-                    except ValueError:
-                        pass
+                    take_rest()
                     tail = self._stderr_tail()
                     self._kill()
                     if broken:
@@ -402,13 +409,13 @@ class ChildRunner:
                         self.interrupt()
                     if interrupted_at is not None and now > interrupted_at + GRACE_S:
                         self._kill()
-                        take()
+                        take_rest()
                         return ChildResult(kind="interrupted", start=start, wall=now - t0,
                                            reason=f"interrupted by the user (the plant did not give control "
                                                   f"back within {GRACE_S:g} s and was killed)")
                     if deadline is not None and now > deadline:
                         self._kill()
-                        take()
+                        take_rest()
                         return ChildResult(kind="timeout", start=start, wall=now - t0,
                                            reason=f"run.timeout = {timeout:g} s of wall-clock time exceeded; "
                                                   "the plant process was killed")
@@ -429,7 +436,7 @@ class ChildRunner:
                     return ChildResult(kind="failed", start=start, reason=body, wall=now - t0)
                 else:
                     self._kill()
-                    take()
+                    take_rest()
                     return ChildResult(kind="crashed", start=start, wall=time.monotonic() - t0,
                                        reason=f"plant process broke the protocol (an unknown message "
                                               f"{kind!r}) and was killed")

@@ -28,7 +28,7 @@ import numpy as np
 
 from .derived import MEASURED
 
-__all__ = ["SampleRing", "ROWS", "WIDTH"]
+__all__ = ["SampleRing", "RingError", "ROWS", "WIDTH"]
 
 #: Values a row holds (MEASURED).
 WIDTH = len(MEASURED)
@@ -39,6 +39,10 @@ _ROW = struct.Struct(f"={WIDTH}d")
 _I64 = struct.Struct("=q")
 #: How long a writer whose ring is full sleeps before it looks again [s].
 FULL_WAIT_S = 0.0005
+
+
+class RingError(ValueError):
+    """The ring's counts are not what a writer of ours leaves (the reader stops reading it)."""
 
 
 def _shared_file(size: int) -> int:
@@ -82,7 +86,7 @@ class SampleRing:
             rows = _I64.unpack_from(head, 8)[0]
             head.close()
             if not 0 < rows < 1 << 32:
-                raise ValueError(f"not a sample ring (capacity {rows})")
+                raise RingError(f"not a sample ring (capacity {rows})")
         elif shared:
             fd = _shared_file(_HEADER + rows * WIDTH * 8)
             self._own_fd = True
@@ -155,7 +159,7 @@ class SampleRing:
         if head <= t:
             return None
         if head - t > self.capacity:  # only a writer that broke the protocol gets here
-            raise ValueError(f"sample ring overrun ({head - t} rows waiting in {self.capacity})")
+            raise RingError(f"sample ring overrun ({head - t} rows waiting in {self.capacity})")
         i, j = t % self.capacity, head % self.capacity
         if i < j:
             rows = self.data[i:j].copy()
