@@ -11,7 +11,11 @@ after a hang) every row it published is still there, so a run loses at most the 
 progress. Only plain numbers cross: nothing the child writes is ever executed or unpickled.
 
 Header (int64, native byte order): ``head`` at byte 0, ``capacity`` (rows) at byte 8, ``tail``
-at byte 64 (its own cache line: the writer stores ``head`` after every row).
+at byte 64 (its own cache line: the writer stores ``head`` after every row). The C loop
+publishes with release stores and reads ``tail`` with acquire loads; the Python writer
+(:meth:`SampleRing.put`, the Python loop) and reader rely on the stores of one process being
+seen in order by the other, which x86-64 guarantees (a weakly ordered CPU would need fences
+there).
 
 In one process (`fatcosim.engine.master.run_stream` with a ``sink``) the C loop writes into
 a private ring of one chunk, which the loop itself empties into the sink.
