@@ -1,10 +1,9 @@
 """A bad plant loses only its own run: fault-injection plants in `fatcosim run`, the engine and a report.
 
 The plants of tests/fault_plants.py misbehave from t = 0.3 s of the 0.6 s scenario 4.1_ke40k
-(1 ms steps). The samples travel in chunks of 256 (engine.master.CHUNK), so a plant that
-dies in its step from t = 0.3 s leaves exactly the first 256 samples (t = 0 .. 0.255 s);
-one that returns an error or NaN is seen by the master itself, which keeps every sample
-up to 0.3 s.
+(1 ms steps). The child publishes every recorded row in a shared ring as it is made
+(engine.ring), so a plant that dies or hangs in its step from t = 0.3 s leaves every sample
+up to 0.3 s (301), as one that returns an error or NaN (seen by the master itself) does.
 """
 import json
 import os
@@ -17,7 +16,6 @@ import psutil
 import pytest
 
 from fatcosim.cli import main
-from fatcosim.engine.master import CHUNK
 from fatcosim.engine.outdir import OutputLock
 from fatcosim.engine.results import read_csv
 from fatcosim.engine.tasks import Engine, RunSpec
@@ -29,14 +27,17 @@ ROOT = Path(__file__).resolve().parents[1]
 S40K = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 S10K = ROOT / "scenarios" / "paper" / "4.1_ke10k.toml"
 
+#: Samples up to the fault's time, t = 0 .. FAULT_T (the step from FAULT_T is the one lost)
+KEPT = round(FAULT_T / 1e-3) + 1
+
 #: kind -> (status, reason pattern, samples kept)
 EXPECTED = {
-    "segv": ("crashed", r"plant process killed by SIGSEGV", CHUNK),
-    "exit": ("crashed", r"plant process exited with status 3", CHUNK),
-    "hang": ("timeout", r"run\.timeout = 2 s of wall-clock time exceeded; the plant process was killed", CHUNK),
+    "segv": ("crashed", r"plant process killed by SIGSEGV", KEPT),
+    "exit": ("crashed", r"plant process exited with status 3", KEPT),
+    "hang": ("timeout", r"run\.timeout = 2 s of wall-clock time exceeded; the plant process was killed", KEPT),
     "error": ("failed", r"plant failed: .*fmi2DoStep returned Error \(fmi2DoStep: injected fault at t = 0\.3\)",
-              round(FAULT_T / 1e-3) + 1),
-    "nan": ("diverged", r"non-finite plant output f_e", round(FAULT_T / 1e-3) + 1),
+              KEPT),
+    "nan": ("diverged", r"non-finite plant output f_e", KEPT),
 }
 
 
@@ -208,11 +209,13 @@ def test_memory_exhaustion_costs_only_its_run(tmp_path, fault_fmus, monkeypatch,
     """A plant that eats memory hits the child's address-space limit (here 600 MB) and dies there."""
     monkeypatch.setenv("FATCOSIM_CHILD_MEMORY_MB", "600")
     f = _fault_file(tmp_path, "oom", fault_fmus["oom"])
+    # filling 600 MB takes seconds on a loaded machine: this test is about the limit, not the clock
+    f.write_text(f.read_text().replace("timeout = 2.0", "timeout = 30.0", 1))
     out = tmp_path / "out"
     assert main(["run", str(f), str(S10K), "--out", str(out), "--quiet", "--no-plots"]) == 1
     m = json.loads((out / "fault_oom" / "metrics.json").read_text())
     assert m["status"] == "crashed" and "SIGABRT" in m["reason"], m["reason"]
-    assert m["steps"] + 1 == CHUNK
+    assert m["steps"] + 1 == KEPT
     assert json.loads((out / "4.1_ke10k" / "metrics.json").read_text())["status"] == "complete"
 
 
@@ -287,17 +290,70 @@ def test_reused_plant_with_table_files_jumps_and_chirps():
         assert (o.metrics["max_abs_ef"], o.metrics["t_contact"]) == (f["max_abs_ef"], f["t_contact"])
 
 
-def test_the_pipe_from_the_child_holds_many_chunks():
-    """The child's loop must not wait on the parent while the Recorder works on a batch: the
-    pipe holds PIPE_BYTES (about 22 chunks of 256 rows) where Linux allows it."""
-    import fcntl
+@pytest.fixture(scope="module")
+def early_faults(tmp_path_factory) -> dict:
+    """The segv, exit and hang plants misbehaving from t = 0.25 s (the issue's reproduction)."""
+    from fault_plants import build_fault_fmu
+
+    out = tmp_path_factory.mktemp("early_faults")
+    return {kind: build_fault_fmu(kind, out, at=0.25) for kind in ("segv", "exit", "hang")}
+
+
+def test_a_fault_at_0_25_s_keeps_every_sample_before_it(tmp_path, early_faults, healthy, capsys):
+    """A crash, an exit or a hang in the step from t = 0.25 s loses only that step: the 251
+    samples t = 0 .. 0.25 s are in result.csv (main kept 0 of them: chunks of 256), equal to
+    the healthy run's."""
+    from fatcosim.engine.master import run_scenario
+
+    files = [_fault_file(tmp_path, k, early_faults[k]) for k in early_faults]
+    out = tmp_path / "out"
+    assert main(["run", *map(str, files), "--out", str(out), "--quiet", "--no-plots"]) == 1
+    capsys.readouterr()
+    ref = run_scenario(load_scenario(S40K, ["run.stop_time=0.25"])).columns
+    for kind in early_faults:
+        m = json.loads((out / f"fault_{kind}" / "metrics.json").read_text())
+        assert m["status"] == EXPECTED[kind][0], (kind, m["reason"])
+        cols = read_csv(out / f"fault_{kind}" / "result.csv")
+        assert len(cols["time"]) == 251 == m["steps"] + 1, kind
+        assert cols["time"][-1] == pytest.approx(0.25)
+        for name in ("time", "f_e", "tau1", "omega_sum"):  # the rows as recorded (CSV's 10 digits)
+            assert cols[name] == pytest.approx(ref[name], rel=1e-9, abs=1e-12), (kind, name)
+    assert not _children()
+
+
+def test_a_slow_plants_rows_reach_disk_as_they_come(tmp_path):
+    """A plant of 0.5 s a step: each row is in result.csv within 0.1 s of the end of the step
+    that made it (main wrote nothing before the end of the run). The plant stamps the
+    wall-clock time each step ends; this test polls the CSV every 5 ms."""
+    import subprocess
     import sys
-    from fatcosim.engine import child
-    if not sys.platform.startswith("linux"):
-        pytest.skip("F_SETPIPE_SZ is Linux's")
-    limit = int(open("/proc/sys/fs/pipe-max-size").read())
-    with child.ChildRunner() as r:
-        r._start()
-        size = fcntl.fcntl(r.proc.stdout.fileno(), fcntl.F_GETPIPE_SZ)
-    assert size == min(child.PIPE_BYTES, limit) if limit >= child.PIPE_BYTES else size >= 65536
-    assert child.PIPE_BYTES >= 20 * 256 * 23 * 8  # 20 chunks of 23 doubles a row
+    import time
+
+    from fault_plants import build_fault_fmu
+
+    fmu = build_fault_fmu("crawl", tmp_path / "fmus", at=0.0)
+    stamps = tmp_path / "stamps.txt"
+    out = tmp_path / "out"
+    env = dict(os.environ, FATCOSIM_TEST_STAMPS=str(stamps))
+    p = subprocess.Popen([sys.executable, "-m", "fatcosim.cli", "run", str(S40K), "--out", str(out), "--quiet",
+                          "--no-plots", "--set", f"plant.fmu='{fmu}'", "--set", "run.stop_time=0.008"],
+                         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    seen: dict[int, float] = {}  # rows on disk -> wall-clock time first seen
+    try:
+        while p.poll() is None:
+            for f in out.glob(".*.part-*/result.csv"):
+                rows = f.read_bytes().count(b"\n") - 1
+                if rows > 0 and rows not in seen:
+                    seen[rows] = time.time()
+            time.sleep(0.005)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.wait() == 0, p.stderr.read()
+    ended = [float(x) for x in stamps.read_text().split()]
+    assert len(ended) == 8  # steps 0 -> 1 .. 7 -> 8
+    # row k + 1 (t = (k + 1) ms) is made when step k has ended; it is on disk 0.1 s later at most
+    lags = [seen[k + 2] - ended[k] for k in range(7) if k + 2 in seen]
+    assert len(lags) == 7, sorted(seen)  # each row came on its own, before the next step ended
+    assert max(lags) <= 0.1, lags
