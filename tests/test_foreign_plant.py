@@ -257,7 +257,7 @@ def test_position_plot_says_when_x_e_is_missing(py_plants, tmp_path):
     assert np.all(np.isnan(r.columns["x_e"]))
     fig = plots.position_figure(r.columns)
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
-        "x", "x_d (free space)", "x_e (true): not available,\nthe plant has no x_e output"]
+        "x [m]", "x_d (free space) [m]", "x_e (true): not available,\nthe plant has no x_e output"]
 
 
 @pytest.mark.slow

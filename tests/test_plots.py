@@ -71,15 +71,15 @@ def test_force_figure_content():
     assert len(fig.axes) == 2
     ax_f, ax_e = fig.axes
     top = lines_by_label(ax_f)
-    assert set(top) == {"f_e", "f_d"}
-    np.testing.assert_array_equal(top["f_e"].get_ydata(), cols["f_e"])
-    np.testing.assert_array_equal(top["f_d"].get_ydata(), cols["f_d"])
-    np.testing.assert_array_equal(top["f_e"].get_xdata(), cols["time"])
-    assert top["f_e"].get_linestyle() == "-"
-    assert top["f_d"].get_linestyle() == "--"
+    assert set(top) == {"f_e [N]", "f_d [N]"}
+    np.testing.assert_array_equal(top["f_e [N]"].get_ydata(), cols["f_e"])
+    np.testing.assert_array_equal(top["f_d [N]"].get_ydata(), cols["f_d"])
+    np.testing.assert_array_equal(top["f_e [N]"].get_xdata(), cols["time"])
+    assert top["f_e [N]"].get_linestyle() == "-"
+    assert top["f_d [N]"].get_linestyle() == "--"
     bottom = lines_by_label(ax_e)
-    assert list(bottom) == ["e_f = f_e - f_d"]
-    np.testing.assert_array_equal(bottom["e_f = f_e - f_d"].get_ydata(), cols["e_f"])
+    assert list(bottom) == ["e_f = f_e - f_d [N]"]
+    np.testing.assert_array_equal(bottom["e_f = f_e - f_d [N]"].get_ydata(), cols["e_f"])
     assert "[s]" in ax_e.get_xlabel()
     assert "[N]" in ax_f.get_ylabel() and "[N]" in ax_e.get_ylabel()
     assert fig._suptitle.get_text() == "Case"
@@ -124,10 +124,37 @@ def test_force_figure_metrics_text():
     fig = plots.force_figure(
         cols, t_eval=0.15, metrics={"max_abs_ef": 0.0921, "rms_ef": 0.0589}
     )
-    txt = texts(fig.axes[1])
-    assert txt == ["max |e_f| = 0.092 N, RMS = 0.059 N (t >= 0.15 s)"]
-    fig = plots.force_figure(cols)
+    # a line above the error panel (its title), not a box on the data
+    assert fig.axes[1].get_title(loc="left") == "max |e_f| = 0.092 N, RMS = 0.059 N (t >= 0.15 s)"
     assert texts(fig.axes[1]) == []
+    fig = plots.force_figure(cols)
+    assert fig.axes[1].get_title(loc="left") == "" and texts(fig.axes[1]) == []
+
+
+@pytest.mark.parametrize("t_peak, sign", [(0.16, 1.0), (0.59, 1.0), (0.16, -1.0), (0.59, -1.0), (0.35, 1.0)])
+def test_force_figure_never_covers_the_peak(t_peak, sign):
+    """Issue 23: the legend or the metrics box covered the max |e_f| peak (4.1 k_e = 40000 at
+    the top right, Case 3 at the top left). The peak is marked where metrics say it is, and
+    neither legend nor the metrics line overlaps the marker, wherever the peak is."""
+    cols = make_columns()
+    t = cols["time"]
+    e_f = 0.02 * np.sin(40 * t)
+    i = int(np.argmin(np.abs(t - t_peak)))
+    e_f[i] = sign * 0.5
+    cols["e_f"] = e_f
+    metrics = {"max_abs_ef": 0.5, "rms_ef": 0.05, "t_max_abs_ef": float(t[i])}
+    fig = plots.force_figure(cols, t_eval=0.15, metrics=metrics)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    ax_f, ax_e = fig.axes
+    (marker,) = [ln for ln in ax_e.get_lines() if ln.get_label().startswith("max |e_f|")]
+    assert (marker.get_xdata()[0], marker.get_ydata()[0]) == (t[i], sign * 0.5)
+    lo, hi = ax_e.get_ylim()
+    assert lo < sign * 0.5 < hi  # the peak is inside the panel
+    box = marker.get_window_extent(renderer)
+    covers = [ax_e.get_legend().get_window_extent(renderer), ax_f.get_legend().get_window_extent(renderer),
+              ax_e.title.get_window_extent(renderer), ax_e._left_title.get_window_extent(renderer)]
+    assert not any(box.overlaps(c) for c in covers), (box, covers)
 
 
 def test_force_figure_missing_column():
@@ -147,15 +174,15 @@ def test_position_figure_content():
     ax_x, ax_y, ax_ey = fig.axes
     top = lines_by_label(ax_x)
     assert set(top) == {
-        "x", "x_e (true)", "x'_e (guess)", "x_d (free space)",
-        "x_d (5) = x_e + f_d/k_e",
+        "x [m]", "x_e (true) [m]", "x'_e (guess) [m]", "x_d (free space) [m]",
+        "x_d (5) = x_e + f_d/k_e [m]",
     }
-    np.testing.assert_array_equal(top["x"].get_ydata(), cols["x"])
-    np.testing.assert_array_equal(top["x_e (true)"].get_ydata(), cols["x_e"])
-    np.testing.assert_array_equal(top["x_d (free space)"].get_ydata(), cols["x_d"])
-    assert np.allclose(top["x'_e (guess)"].get_ydata(), 0.042)
+    np.testing.assert_array_equal(top["x [m]"].get_ydata(), cols["x"])
+    np.testing.assert_array_equal(top["x_e (true) [m]"].get_ydata(), cols["x_e"])
+    np.testing.assert_array_equal(top["x_d (free space) [m]"].get_ydata(), cols["x_d"])
+    assert np.allclose(top["x'_e (guess) [m]"].get_ydata(), 0.042)
 
-    xd5 = np.asarray(top["x_d (5) = x_e + f_d/k_e"].get_ydata(), dtype=float)
+    xd5 = np.asarray(top["x_d (5) = x_e + f_d/k_e [m]"].get_ydata(), dtype=float)
     inside = cols["contact"] > 0.5
     assert np.all(np.isnan(xd5[~inside]))
     np.testing.assert_allclose(
@@ -163,10 +190,10 @@ def test_position_figure_content():
     )
 
     mid = lines_by_label(ax_y)
-    assert set(mid) == {"y", "y_d"}
-    np.testing.assert_array_equal(mid["y"].get_ydata(), cols["y"])
-    np.testing.assert_array_equal(mid["y_d"].get_ydata(), cols["y_d"])
-    assert mid["y_d"].get_linestyle() == "--"
+    assert set(mid) == {"y [m]", "y_d [m]"}
+    np.testing.assert_array_equal(mid["y [m]"].get_ydata(), cols["y"])
+    np.testing.assert_array_equal(mid["y_d [m]"].get_ydata(), cols["y_d"])
+    assert mid["y_d [m]"].get_linestyle() == "--"
 
     err = lines_by_label(ax_ey)
     (ln,) = err.values()
@@ -179,7 +206,7 @@ def test_position_figure_without_wall_or_guess():
     cols = make_columns(with_wall=False)
     fig = plots.position_figure(cols)
     labels = set(lines_by_label(fig.axes[0]))
-    assert labels == {"x", "x_d (free space)"}
+    assert labels == {"x [m]", "x_d (free space) [m]"}
     # the missing wall is said, not dropped silently (issue 11)
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()][-1] == plots.X_E_MISSING
     assert plots.force_consistent_xd(cols) is None
@@ -187,7 +214,7 @@ def test_position_figure_without_wall_or_guess():
     cols = make_columns()
     del cols["x_e"], cols["k_e"]
     fig = plots.position_figure(cols)
-    assert set(lines_by_label(fig.axes[0])) == {"x", "x_d (free space)"}
+    assert set(lines_by_label(fig.axes[0])) == {"x [m]", "x_d (free space) [m]"}
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()][-1] == plots.X_E_MISSING
     # with the wall there is no such note
     legend = plots.position_figure(make_columns()).axes[0].get_legend()
@@ -228,9 +255,9 @@ def test_overlay_force_draws_fd_once():
     runs = [("a", make_columns()), ("b", make_columns())]
     fig = plots.overlay_figure(runs, signal="f_e")
     lines = lines_by_label(fig.axes[0])
-    assert list(lines) == ["a", "b", "f_d"]
-    assert lines["f_d"].get_linestyle() == "--"
-    np.testing.assert_array_equal(lines["f_d"].get_ydata(), runs[0][1]["f_d"])
+    assert list(lines) == ["a", "b", "f_d [N]"]
+    assert lines["f_d [N]"].get_linestyle() == "--"
+    np.testing.assert_array_equal(lines["f_d [N]"].get_ydata(), runs[0][1]["f_d"])
 
 
 def test_overlay_rejects_bad_input():
@@ -315,3 +342,50 @@ def test_no_pyplot_import():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_heat_map_text_is_readable_on_every_cell():
+    """Issue 23: the sweep heat map printed black numbers on dark cells. Each number's colour
+    is the one of black and white that contrasts with its cell (relative luminance)."""
+    from matplotlib.colors import to_rgba
+    from fatcosim.studies.sweep import sweep_figure
+
+    rows = [{"scenario": "s", "point": {"a": float(a), "b": float(b)}, "status": "complete",
+             "max_abs_ef": 0.1 + a + 3 * b} for a in range(3) for b in range(3)]
+    rows[4] = dict(rows[4], status="diverged", max_abs_ef=None)  # a failed cell: its status in red
+    fig = sweep_figure(rows, [["a"], ["b"]], ["s"])
+    ax = fig.axes[0]
+    im = ax.images[0]
+    seen = set()
+    for txt in ax.texts:
+        j, i = (round(c) for c in txt.get_position())
+        value = im.get_array()[i, j]
+        if np.ma.is_masked(value) or not np.isfinite(value):
+            assert txt.get_text() == "diverged" and to_rgba(txt.get_color()) == to_rgba("r")
+            continue
+        r, g, b, _ = im.cmap(im.norm(float(value)))
+        light = 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5
+        assert to_rgba(txt.get_color()) == to_rgba("k" if light else "w"), (txt.get_text(), value)
+        seen.add(light)
+    assert seen == {True, False}  # both kinds of cell were there
+
+
+def test_baselines_delay_figure_has_no_empty_panel():
+    """Issue 23: `baselines --only delay bias` drew a delay/filter figure whose filter half was
+    empty. A column is drawn only for a block that ran, and every panel drawn has data."""
+    from fatcosim.studies.baselines import aggregate, delay_fig
+
+    def row(block, setting, value, law="fat"):
+        return {"block": block, "case": "4.1_ke40k", "variant": law, "law": law, "setting": setting,
+                "status": "complete", "max_abs_ef": value, "rms_ef": value / 2, "rms_ef_measured": None,
+                "lost_contact": 0.0, "chatter_fx": None, "noise_gain_fx": None, "kv_final": None}
+
+    delay_only = aggregate([row("delay", f"sensor.delay_samples={d}", 0.09 * (1 + 9 * d)) for d in (0, 1, 2)]
+                           + [row("bias", "sensor.bias=0.05", 0.1)])
+    fig = delay_fig(delay_only)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(shown) == 1 and "delay" in shown[0].get_xlabel()
+    assert all(any(len(ln.get_xdata()) for ln in ax.get_lines()) for ax in shown)
+    both = aggregate([row("delay", "sensor.delay_samples=1", 0.9), row("filter", "sensor.cutoff_hz=300.0", 0.2)])
+    assert [ax.get_xlabel() for ax in delay_fig(both).axes] == [
+        "sensor delay [samples of 1 ms]", "first-order filter cutoff [Hz]"]

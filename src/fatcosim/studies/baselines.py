@@ -335,19 +335,34 @@ def noise_fig(aggs: list[dict], block: str, title: str = ""):
 
 
 def delay_figure(aggs: list[dict], path: str | Path) -> Path:
-    """max |e_f| against the sensor delay (left) and the filter cutoff (right), one row per case."""
+    """Save :func:`delay_fig` of ``aggs`` as ``path`` (PNG); returns the path."""
+    import matplotlib.pyplot as plt
+
+    fig = delay_fig(aggs)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def delay_fig(aggs: list[dict]):
+    """max |e_f| against the sensor delay (left) and the filter cutoff (right), one row per case;
+    a column only for a block that ran (``--only delay``: the delay column alone, no empty panel)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    ran = {a["block"] for a in aggs}
+    panels = [p for p in (
+        ("delay", "sensor.delay_samples", (0.0, 1.0, 2.0), ("0", "1", "2"), "sensor delay [samples of 1 ms]"),
+        ("filter", "sensor.cutoff_hz", (None, 300.0, 100.0), ("none", "300", "100"),
+         "first-order filter cutoff [Hz]")) if p[0] in ran]
     cases = list(dict.fromkeys(a["case"] for a in aggs if a["block"] in ("delay", "filter")))
-    fig, axes = plt.subplots(len(cases), 2, figsize=(11, 3.3 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), len(panels), figsize=(5.5 * len(panels) + 0.5, 3.3 * len(cases)),
+                             squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, case in enumerate(cases):
-        for j, (block, key, ticks, labels, xlabel) in enumerate((
-                ("delay", "sensor.delay_samples", (0.0, 1.0, 2.0), ("0", "1", "2"), "sensor delay [samples of 1 ms]"),
-                ("filter", "sensor.cutoff_hz", (None, 300.0, 100.0), ("none", "300", "100"),
-                 "first-order filter cutoff [Hz]"))):
+        for j, (block, key, ticks, labels, xlabel) in enumerate(panels):
             ax = axes[i][j]
             rows = _find(aggs, block, case)
             for v_i, variant in enumerate(dict.fromkeys(a["variant"] for a in rows)):
@@ -378,13 +393,11 @@ def delay_figure(aggs: list[dict], path: str | Path) -> Path:
             ax.grid(True, which="both", alpha=0.3)
             if i == 0 and j == 0:
                 ax.legend(fontsize=7)
-    fig.suptitle("sigma = 0: sensor delay and filter; x at the top = diverged; ring = bouncing on the wall "
+    what = " and ".join({"delay": "sensor delay", "filter": "filter"}[p[0]] for p in panels)
+    fig.suptitle(f"sigma = 0: {what}; x at the top = diverged; ring = bouncing on the wall "
                  "(share of samples off the wall)", fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 # --------------------------------------------------------------------------- tables

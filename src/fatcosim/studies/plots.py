@@ -44,6 +44,7 @@ _C_XE_GUESS = "tab:green"  # initial estimate x'_e (the paper's green line)
 _C_XD5 = "tab:red"  # force-consistent x_d of (5)
 _C_ERR = "tab:purple"  # y error
 _C_WINDOW = "0.88"  # evaluation-window shading
+_C_PEAK = "tab:red"  # the max |e_f| marker
 _REF_STYLE = "--"
 #: The note position_figure writes when the run has no true wall location (a plant without x_e).
 X_E_MISSING = "x_e (true): not available,\nthe plant has no x_e output"
@@ -264,8 +265,9 @@ def force_figure(
     t_eval : float or (float, float), optional
         Evaluation window: start time (to the end of the run) or (t0, t1) [s].
     metrics : mapping, optional
-        With ``max_abs_ef`` and ``rms_ef`` [N]: shown as a text box on the
-        error panel (window from ``t_eval``, else ``metrics['t_eval']``).
+        With ``max_abs_ef`` and ``rms_ef`` [N]: shown as a line above the error panel (window
+        from ``t_eval``, else ``metrics['t_eval']``); with ``t_max_abs_ef`` the peak is marked.
+        Legends and this line stand outside the axes, so that they never cover the peak.
     path : str or pathlib.Path, optional
         If given, save the figure there as PNG.
 
@@ -278,15 +280,16 @@ def force_figure(
     window = _window(t_eval, t)
     fig, (ax_f, ax_e) = _new_figure(2)
 
-    ax_f.plot(t, f_e, color=_C_MEAS, label="f_e")
-    ax_f.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d")
+    ax_f.plot(t, f_e, color=_C_MEAS, label="f_e [N]")
+    ax_f.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d [N]")
     ax_f.set_ylabel("force [N]")
-    ax_f.legend(loc="best")
+    # legends and the metrics line stand outside the axes: nothing covers a curve or the peak
+    ax_f.legend(**_OUTSIDE_LEGEND)
     ax_f.grid(True)
 
     _shade(ax_e, window)
     ax_e.axhline(0.0, color="0.5", linewidth=0.8)
-    ax_e.plot(t, e_f, color=_C_MEAS, label="e_f = f_e - f_d")
+    ax_e.plot(t, e_f, color=_C_MEAS, label="e_f = f_e - f_d [N]")
     ax_e.set_xlabel("time [s]")
     ax_e.set_ylabel("e_f [N]")
     ax_e.grid(True)
@@ -294,19 +297,24 @@ def force_figure(
     ylim = _robust_ylim(e_f, mask)
     if ylim is not None:
         ax_e.set_ylim(*ylim)
-    ax_e.legend(loc="upper right")
+    peak = _peak(t, e_f, metrics)
+    if peak is not None:
+        ax_e.plot(*peak, "o", color=_C_PEAK, markerfacecolor="none", markersize=9, markeredgewidth=1.5,
+                  label=f"max |e_f| (t = {peak[0]:.4g} s)", zorder=5)
+    ax_e.legend(**_OUTSIDE_LEGEND)
     if metrics is not None:
-        ax_e.text(
-            0.02,
-            0.95,
-            metrics_text(metrics, t_eval),
-            transform=ax_e.transAxes,
-            va="top",
-            ha="left",
-            bbox=dict(boxstyle="round", facecolor="white", alpha=0.85),
-        )
+        ax_e.set_title(metrics_text(metrics, t_eval), loc="left", fontsize="small")
     _fit_time_axis(ax_e, t)
     return _finish(fig, title, path)
+
+
+def _peak(t: np.ndarray, e_f: np.ndarray, metrics: Mapping | None) -> tuple[float, float] | None:
+    """(t, e_f) of the max |e_f| that ``metrics`` reports (``t_max_abs_ef``), on the recorded
+    samples: the sample at that time (the nearest one in a decimated file). None without it."""
+    if metrics is None or metrics.get("t_max_abs_ef") is None or not t.size:
+        return None
+    i = int(np.nanargmin(np.abs(t - float(metrics["t_max_abs_ef"]))))
+    return (float(t[i]), float(e_f[i])) if np.isfinite(e_f[i]) else None
 
 
 def force_consistent_xd(columns: Mapping) -> np.ndarray | None:
@@ -368,16 +376,16 @@ def position_figure(
     xd5 = force_consistent_xd(columns)
     fig, (ax_x, ax_y, ax_ey) = _new_figure(3)
 
-    ax_x.plot(t, x, color=_C_MEAS, label="x")
+    ax_x.plot(t, x, color=_C_MEAS, label="x [m]")
     if x_e is not None:
-        ax_x.plot(t, x_e, color=_C_XE, linewidth=2.0, alpha=0.6, label="x_e (true)")
+        ax_x.plot(t, x_e, color=_C_XE, linewidth=2.0, alpha=0.6, label="x_e (true) [m]")
     if x_e_guess is not None:
         ax_x.axhline(
-            float(x_e_guess), color=_C_XE_GUESS, linestyle="-", label="x'_e (guess)"
+            float(x_e_guess), color=_C_XE_GUESS, linestyle="-", label="x'_e (guess) [m]"
         )
-    ax_x.plot(t, x_d, _REF_STYLE, color=_C_REF, label="x_d (free space)")
+    ax_x.plot(t, x_d, _REF_STYLE, color=_C_REF, label="x_d (free space) [m]")
     if xd5 is not None:
-        ax_x.plot(t, xd5, ":", color=_C_XD5, linewidth=2.0, label="x_d (5) = x_e + f_d/k_e")
+        ax_x.plot(t, xd5, ":", color=_C_XD5, linewidth=2.0, label="x_d (5) = x_e + f_d/k_e [m]")
     ax_x.set_ylabel("x [m]")
     handles, labels = ax_x.get_legend_handles_labels()
     if x_e is None:  # say it in the legend rather than drop the wall silently
@@ -387,13 +395,13 @@ def position_figure(
     ax_x.legend(handles, labels, **_OUTSIDE_LEGEND)
     ax_x.grid(True)
 
-    ax_y.plot(t, y, color=_C_MEAS, label="y")
-    ax_y.plot(t, y_d, _REF_STYLE, color=_C_REF, label="y_d")
+    ax_y.plot(t, y, color=_C_MEAS, label="y [m]")
+    ax_y.plot(t, y_d, _REF_STYLE, color=_C_REF, label="y_d [m]")
     ax_y.set_ylabel("y [m]")
     ax_y.legend(**_OUTSIDE_LEGEND)
     ax_y.grid(True)
 
-    ax_ey.plot(t, 1e3 * e_y, color=_C_ERR, label="e_y = y - y_d")
+    ax_ey.plot(t, 1e3 * e_y, color=_C_ERR, label="e_y = y - y_d [mm]")
     ax_ey.set_ylabel("e_y [mm]")
     ax_ey.set_xlabel("time [s]")
     ax_ey.legend(**_OUTSIDE_LEGEND)
@@ -446,7 +454,7 @@ def overlay_figure(
         y_all.append(v)
     if signal == "f_e":
         t, f_d = _cols(runs[0][1], "time", "f_d")
-        ax.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d")
+        ax.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d [N]")
     t_cat = np.concatenate(t_all)
     window = _window(t_eval, t_cat)
     _shade(ax, window)

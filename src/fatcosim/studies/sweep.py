@@ -218,6 +218,13 @@ def _numeric(v) -> float | None:
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
 
 
+def _text_colour(im, value: float) -> str:
+    """Black or white, whichever stands out on the heat map's cell colour of ``value`` (its
+    relative luminance, sRGB weights, against 0.5)."""
+    r, g, b, _ = im.cmap(im.norm(value))
+    return "k" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5 else "w"
+
+
 def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], metric: str = "max_abs_ef",
                  sampled: bool = False):
     """The sweep's figure: lines against one axis, heat maps for two grid axes, panels otherwise
@@ -270,17 +277,20 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
             ax.set_visible(False)
         for ax, name in zip(grid.flat, scenarios):
             z = np.full((len(yv), len(xv)), np.nan)
+            cells = []
             for r in rows:
                 if r["scenario"] != name:
                     continue
                 j, i = xv.index(float(r["point"][kx])), yv.index(float(r["point"][ky]))
                 v = _numeric(r.get(metric)) if r["status"] == "complete" else None
                 z[i, j] = v if v is not None else np.nan
-                ax.text(j, i, f"{v:.3g}" if v is not None else r["status"], ha="center", va="center",
-                        fontsize="x-small", color="k" if v is not None else "r")
+                cells.append((j, i, v, r["status"]))
             im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm,
                            vmin=None if norm else (min(vals) if vals else None),
                            vmax=None if norm else (max(vals) if vals else None))
+            for j, i, v, status in cells:  # dark text on light cells, light on dark (failed: red on blank)
+                ax.text(j, i, f"{v:.3g}" if v is not None else status, ha="center", va="center",
+                        fontsize="x-small", color=_text_colour(im, v) if v is not None else "r")
             ax.set_xticks(range(len(xv)), [f"{v:g}" for v in xv], rotation=45, fontsize="small")
             ax.set_yticks(range(len(yv)), [f"{v:g}" for v in yv], fontsize="small")
             ax.set_xlabel(kx)
