@@ -14,7 +14,7 @@ __all__ = ["main"]
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
 _EPILOG = """\
-exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out or failed
+exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out, failed or was lost
 (results up to then are kept); 2 bad input (scenario file, --set, FMU, output folder or
 a second writer on it); 3 the FMU build failed; 130 / 143 stopped by SIGINT / SIGTERM
 (partial results saved and marked interrupted).
@@ -503,8 +503,9 @@ def build_parser() -> argparse.ArgumentParser:
                "  fatcosim baselines --only delay filter --out /tmp/d\n"
                "  fatcosim baselines --only noise --seeds 3 --out /tmp/n\n"
                "  fatcosim run scenarios/baselines/4.1_ke40k__adaptive_pid.toml --set sensor.noise=0.1\n\n"
-               "exit status: 0 every run came back (diverged runs are results); 1 some run failed or the "
-               "study was interrupted (what finished is written); 2 bad input.\n"
+               "exit status: 0 every run came back (diverged runs are results); 1 some run failed or was "
+               "lost (what finished is written); 2 bad input; 130 / 143 SIGINT / SIGTERM (what "
+               "finished is written, the runs in progress interrupted).\n"
                "docs: docs/baselines.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     bl.add_argument("directory", nargs="?", type=Path, default=Path("scenarios/baselines"), metavar="DIR",
@@ -535,8 +536,9 @@ def build_parser() -> argparse.ArgumentParser:
                                "--random controller.adaptation.Q1=1:100:log --samples 40 --seed 1\n"
                                "  # the paper's Fig. 4 (k'_e; the Q's scale with it): docs/tuning.md\n\n"
                                "exit status: 0 every run complete; 1 some run diverged or failed (all rows "
-                               "written); 2 bad input; 3 the FMU build failed; 130 interrupted "
-                               "(DIR/sweep.partial.csv holds the runs done).",
+                               "written), or the engine lost runs (DIR/sweep.partial.csv); 2 bad input; 3 the "
+                               "FMU build failed; 130 / 143 SIGINT / SIGTERM (DIR/sweep.partial.csv holds the "
+                               "runs done, those in progress interrupted).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sw.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
     sw.add_argument("--grid", action=_AxisAction, metavar="KEY=V1,V2,...",
@@ -578,7 +580,7 @@ def build_parser() -> argparse.ArgumentParser:
                                "  fatcosim tune --resume t2          # after Ctrl-C or a crash\n"
                                "  fatcosim run scenarios/paper/4.1_ke10k.toml --params t1/best.toml\n\n"
                                "exit status: 0 done; 1 the best point still has a failed member; 2 bad input; "
-                               "3 the FMU build failed; 130 interrupted (resume with --resume DIR).",
+                               "3 the FMU build failed; 130 / 143 SIGINT / SIGTERM (resume with --resume DIR).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     tu.add_argument("scenario", nargs="*", metavar="SCENARIO.toml", help="scenario file(s) scored together")
     tu.add_argument("--param", action="append", metavar="KEY=LO:HI[:log]",
@@ -613,13 +615,21 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_INPUT
+    from .engine.interrupt import StopSignals, Stopped, exit_status
+
     try:
-        return args.func(args)
+        # SIGINT and SIGTERM before (and after) a command's own handling of them: the same exit
+        # status, 130 / 143, one line and no traceback, whatever the command was doing
+        with StopSignals(raise_first=True):
+            return args.func(args)
     except _BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:  # a Ctrl-C before the runs' own handling is in place
-        print("interrupted", file=sys.stderr)
+    except Stopped as exc:
+        print(f"{exc}: stopped before any run started", file=sys.stderr)
+        return exit_status(exc.signum)
+    except KeyboardInterrupt:  # a Ctrl-C before the handling above is in place
+        print("SIGINT: stopped before any run started", file=sys.stderr)
         return 130
 
 

@@ -363,10 +363,12 @@ def run_isolated(runner: ChildRunner, scenario, fmu: str | Path, recorder,
 
 class _State:
     running = False
+    interrupted = False  # a SIGINT came during this run
 
 
 def _on_sigint(signum, frame) -> None:
     if _State.running:
+        _State.interrupted = True
         raise KeyboardInterrupt
 
 
@@ -445,7 +447,7 @@ def _serve_run(job: dict, out: int, pool: _PlantPool) -> None:
 
     scenario, path = job["scenario"], Path(job["fmu"])
     try:
-        _State.running = True
+        _State.running, _State.interrupted = True, False
         try:
             plant = pool.get(scenario, path)
             _send(out, ("start", {"has_truth": len(plant.output_names) > 9, "fmi_version": plant.fmi_version,
@@ -455,12 +457,17 @@ def _serve_run(job: dict, out: int, pool: _PlantPool) -> None:
                               chunk=job["chunk"])
         finally:
             _State.running = False
+        if _State.interrupted and info["reason"] and not info["interrupted"]:
+            # the KeyboardInterrupt was raised in the plant's own code (a Python-based FMU),
+            # which turned it into an error status: the run was interrupted, not failed
+            info.update(interrupted=True, reason="interrupted by the user")
     except KeyboardInterrupt:  # between the loop's end and here
         pool.discard_broken()
         _send(out, ("failed", "run failed: interrupted outside the loop"))
     except PlantError as exc:
         pool.discard_broken()
-        _send(out, ("failed", " ".join(str(exc).split())))
+        _send(out, ("failed", "run failed: interrupted outside the loop" if _State.interrupted
+                    else " ".join(str(exc).split())))
     except MemoryError:
         pool.discard_broken()
         _send(out, ("failed", "run failed: out of memory (FATCOSIM_CHILD_MEMORY_MB)"))

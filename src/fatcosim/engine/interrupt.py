@@ -14,7 +14,10 @@ import signal
 import threading
 from typing import Callable
 
-__all__ = ["StopSignals", "Stopped", "exit_status"]
+__all__ = ["StopSignals", "Stopped", "exit_status", "STOP_SIGNALS"]
+
+#: The signals that stop a command.
+STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
 
 
 class Stopped(BaseException):
@@ -45,6 +48,11 @@ class StopSignals:
     def name(self) -> str | None:
         """``"SIGINT"`` or ``"SIGTERM"`` once stopped."""
         return None if self.signum is None else signal.Signals(self.signum).name
+
+    @property
+    def exit_status(self) -> int | None:
+        """130 / 143 once stopped by SIGINT / SIGTERM, else None."""
+        return None if self.signum is None else exit_status(self.signum)
 
     def _handler(self, signum, frame) -> None:
         first = self.signum is None

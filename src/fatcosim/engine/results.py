@@ -191,6 +191,19 @@ def write_units(csv_path: str | Path, names) -> Path:
     return side
 
 
+def thin_columns(columns: dict[str, np.ndarray], max_rows: int = 20000) -> dict[str, np.ndarray]:
+    """Every k-th sample of ``columns`` (and the last), at most about ``max_rows``: the rule of
+    :func:`thin_csv` for samples in memory (a figure of a long run, drawn in seconds)."""
+    n = len(columns["time"])
+    k = max(1, -(-n // max_rows))
+    if k == 1:
+        return columns
+    idx = np.arange(0, n, k)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return {name: np.asarray(c)[idx] for name, c in columns.items()}
+
+
 def thin_csv(path: str | Path, n_rows: int, max_rows: int = 20000) -> dict[str, np.ndarray]:
     """Every k-th row of a result CSV (and its last), at most about ``max_rows``, read line by
     line: the columns for a figure of a long run without loading the whole file."""

@@ -34,11 +34,12 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from ..scenario.schema import Scenario
+from .interrupt import STOP_SIGNALS, StopSignals, Stopped
 
 __all__ = ["STATUSES", "RunSpec", "RunOutcome", "run_spec", "Engine", "EngineError", "SCHEDULER_ENV"]
 
 #: The values of ``metrics["status"]``: what became of a run.
-STATUSES = ("complete", "diverged", "interrupted", "crashed", "timeout", "failed")
+STATUSES = ("complete", "diverged", "interrupted", "crashed", "timeout", "failed", "lost")
 
 
 @dataclass(frozen=True)
@@ -241,6 +242,16 @@ def _interrupt_children(token: str | None = None) -> int:
     return len(busy)
 
 
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run in each worker process of the engine's local cluster as it starts:
+    ignore SIGINT and SIGTERM, which reach the whole process group (the command decides; its
+    :meth:`Engine.stop` interrupts the runs, :meth:`Engine.close` ends the workers). The plant's
+    child processes set their own handlers."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
 # --------------------------------------------------------------------------- the engine
 
 
@@ -275,6 +286,7 @@ class Engine:
         self.client = self.cluster = None
         self._pending: dict = {}
         self._stopping = False
+        self.lost = None
 
     def __enter__(self) -> "Engine":
         self.start()
@@ -297,24 +309,20 @@ class Engine:
                 self.client = Client(self.scheduler, timeout="10s")
             else:
                 n = max(1, self.jobs or os.cpu_count() or 1)
-                # The workers ignore SIGINT (inherited from here while they start): a Ctrl-C on
-                # the terminal reaches the whole process group, and it is the client that stops
-                # the runs cleanly (stop()), not each worker dying with a traceback.
-                old = None
-                if threading.current_thread() is threading.main_thread():
-                    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-                try:
-                    # a task never fails (the plant runs in a child process), so a task that
-                    # fails means a lost worker: never run it again blindly
-                    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-                        # CRITICAL, not ERROR: a worker whose scheduler has just closed (a signal
-                        # stops the report) logs its failed heartbeat as an ERROR with a traceback;
-                        # a run's own failures come back as outcomes, never through these logs
-                        self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                    dashboard_address=None, silence_logs=logging.CRITICAL)
-                finally:
-                    if old is not None:
-                        signal.signal(signal.SIGINT, old)
+                # The worker processes ignore SIGINT and SIGTERM (dask_setup below, run first thing
+                # in each of them): the signal that timeout, systemd, docker stop or a Ctrl-C sends to
+                # the whole process group never kills them, the command stops the runs (stop()) and
+                # closes the cluster. This process keeps its handlers meanwhile: a signal that comes
+                # while the workers start is not lost.
+                # a task never fails (the plant runs in a child process), so a task that fails means
+                # a lost worker: never run it again blindly
+                with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                    # CRITICAL, not ERROR: a worker whose scheduler has just closed (a signal
+                    # stops the report) logs its failed heartbeat as an ERROR with a traceback;
+                    # a run's own failures come back as outcomes, never through these logs
+                    self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                dashboard_address=None, silence_logs=logging.CRITICAL,
+                                                preload=[__name__])
                 self.client = Client(self.cluster)
         except Exception as exc:
             self.close()
@@ -353,22 +361,29 @@ class Engine:
 
     def run_many(self, specs: Iterable[RunSpec],
                  progress: Callable[[int, int], None] | None = None,
-                 batch: int | None = None) -> Iterator[RunOutcome]:
+                 batch: int | None = None, stop: StopSignals | None = None) -> Iterator[RunOutcome]:
         """Yield one outcome per spec, in the order the runs finish.
 
         ``progress(done, total)`` is called after each run. After :meth:`stop`, the
         runs not started are not run (no outcome for them). On Dask, short runs are
         grouped into tasks of some `BATCH_STEPS` steps (their outcomes come together);
         ``batch=N`` asks for N specs a task (``batch=1``: one task per spec).
+
+        ``stop``: the command's `fatcosim.engine.interrupt.StopSignals` (made with
+        ``on_stop=engine.interrupt``). After its first SIGINT/SIGTERM the runs in progress
+        are interrupted (:meth:`stop`), their outcomes (``interrupted``, reason
+        ``"interrupted by SIGINT"``) and those of runs that had finished are yielded, and
+        no further run starts. A run the engine lost (its worker died, or the connection to
+        the scheduler: :attr:`lost`) is an outcome with the status ``lost``.
         """
         specs = list(specs)
         total = len(specs)
         self._stopping = False
         if self.scheduler == "inline":
             for i, spec in enumerate(specs):
-                if self._stopping:
+                if self._stopping or (stop is not None and stop.signum is not None):
                     return
-                outcome = run_spec(spec)
+                outcome = self._mark(run_spec(spec), stop)
                 if progress is not None:
                     progress(i + 1, total)
                 yield outcome
@@ -379,34 +394,52 @@ class Engine:
         client = self.client
         shipped: dict[str, tuple] = {}
         early, ready = [], []
-        for spec in specs:
-            try:
-                path = _spec_fmu(spec)
-                key = str(path)
-                if key not in shipped:
-                    data = Path(path).read_bytes()
-                    shipped[key] = (path.name, hashlib.sha256(data).hexdigest()[:16],
-                                    client.scatter(data, hash=False))
-            except Exception as exc:  # the default FMU could not be built, or not read
-                early.append(_failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}"))
-                continue
-            ready.append((spec, key))
-        token = self._token = os.urandom(8).hex()
-        real = []
-        for group in _batches(ready, self.info.get("workers") or 1, batch):
-            items = [(spec, shipped[key][0], shipped[key][1], key) for spec, key in group]
-            blobs = {shipped[key][1]: shipped[key][2] for _, key in group}
-            fut = client.submit(_dask_batch, items, blobs, token, pure=False,
-                                key=f"fatcosim-runs-{group[0][0].key}-{os.urandom(4).hex()}")
-            self._pending[fut.key] = ([spec for spec, _ in group], fut)
-            real.append(fut)
+        try:
+            for spec in specs:
+                try:
+                    path = _spec_fmu(spec)
+                    key = str(path)
+                    if key not in shipped:
+                        data = Path(path).read_bytes()
+                        shipped[key] = (path.name, hashlib.sha256(data).hexdigest()[:16],
+                                        client.scatter(data, hash=False))
+                except Exception as exc:  # the default FMU could not be built or read (or no scheduler)
+                    if not self._connected():
+                        raise
+                    early.append(_failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}"))
+                    continue
+                ready.append((spec, key))
+            token = self._token = os.urandom(8).hex()
+            real = []
+            for group in _batches(ready, self.info.get("workers") or 1, batch):
+                items = [(spec, shipped[key][0], shipped[key][1], key) for spec, key in group]
+                blobs = {shipped[key][1]: shipped[key][2] for _, key in group}
+                fut = client.submit(_dask_batch, items, blobs, token, pure=False,
+                                    key=f"fatcosim-runs-{group[0][0].key}-{os.urandom(4).hex()}")
+                self._pending[fut.key] = ([spec for spec, _ in group], fut)
+                real.append(fut)
+        except Exception as exc:  # the scheduler went away before every run was handed over
+            self._lose(exc)
+            handled = {o.label for o in early} | {spec.key for group, _ in self._pending.values() for spec in group}
+            early += [self._lost_outcome(spec) for spec in specs if spec.key not in handled]
+            real = [fut for _, fut in self._pending.values()]
         done = 0
         for outcome in early:
             done += 1
             if progress is not None:
                 progress(done, total)
             yield outcome
-        for fut in as_completed(real):
+        pending = as_completed(real)
+        while stop is None or stop.signum is None:
+            if stop is not None:
+                stop.armed = True
+            try:
+                fut = next(pending)
+            except (StopIteration, Stopped):
+                break
+            finally:
+                if stop is not None:
+                    stop.armed = False
             entry = self._pending.pop(fut.key, None)
             if entry is None:  # cancelled or handed out by stop()
                 continue
@@ -415,15 +448,63 @@ class Engine:
                 if progress is not None:
                     progress(done, total)
                 yield outcome
+        if stop is not None and stop.signum is not None:
+            for outcome in self.stop():
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+                yield self._mark(outcome, stop)
+
+    @staticmethod
+    def _mark(outcome: RunOutcome, stop: StopSignals | None) -> RunOutcome:
+        """An interrupted outcome says which signal stopped it."""
+        if stop is not None and stop.name and outcome.status == "interrupted":
+            outcome.metrics["reason"] = f"interrupted by {stop.name}"
+        return outcome
+
+    def interrupt(self, signum: int | None = None) -> None:
+        """The ``on_stop`` of a command's StopSignals: interrupt the inline run in progress (a
+        Dask wait is left by the `Stopped` exception instead; :meth:`stop` does the rest)."""
+        if self.scheduler == "inline":
+            runner = getattr(_LOCAL, "runner", None)
+            if runner is not None:
+                runner.interrupt()
+
+    #: Why the engine lost its scheduler (None while connected); set by :meth:`run_many`.
+    lost: str | None = None
+
+    def _connected(self) -> bool:
+        client = self.client
+        try:
+            return client is not None and client.status == "running" and \
+                client.scheduler_comm is not None and not client.scheduler_comm.closed()
+        except Exception:  # pragma: no cover
+            return False
+
+    def _lose(self, exc: BaseException | None = None) -> None:
+        if self.lost is None:
+            where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "the local Dask cluster"
+            why = f" ({type(exc).__name__})" if exc is not None else ""
+            self.lost = f"the connection to {where} was lost{why}"
+
+    def _lost_outcome(self, spec: RunSpec, why: str | None = None) -> RunOutcome:
+        return _failed_outcome(spec, f"not finished: {why or self.lost or 'the engine lost this run'}",
+                               status="lost")
 
     def _outcomes(self, specs: list, fut) -> list[RunOutcome]:
         if fut.cancelled() or fut.status == "cancelled":
-            return []
+            if self._stopping:
+                return []
+            self._lose()  # cancelled by Dask itself: the client lost its scheduler
+            return [self._lost_outcome(spec) for spec in specs]
         try:
             return list(fut.result())
         except Exception as exc:  # the worker itself was lost: these runs are reported, not retried
-            return [_failed_outcome(spec, f"the Dask worker running it was lost ({type(exc).__name__}: "
-                                          f"{' '.join(str(exc).split())})", status="crashed") for spec in specs]
+            if not self._connected():
+                self._lose(exc)
+                return [self._lost_outcome(spec) for spec in specs]
+            return [self._lost_outcome(spec, f"the Dask worker running it was lost ({type(exc).__name__}: "
+                                             f"{' '.join(str(exc).split())})") for spec in specs]
 
     def stop(self, grace: float = 10.0) -> list[RunOutcome]:
         """Interrupt the runs in progress, cancel those not started, and return the outcomes

@@ -478,18 +478,32 @@ def _load_base(directory: Path, case: str, law: str):
     return path, load_scenario(path)
 
 
-def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
-              seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
-              stream: TextIO | None = None) -> int:
-    """Run the study (``blocks``: names of :data:`STUDY` to run, default all) and write OUT/.
+def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", **options) -> int:
+    """Run the study and write OUT/; ``options`` are the keywords of `_study` (``blocks``: names of
+    :data:`STUDY` to run, default all; ``seeds``, ``jobs``, ``scheduler``, ``stream``).
 
     Returns 0 when every run came back (diverged runs are results, not failures), 1 when some
-    run failed or the study was interrupted (what finished is written), 2 for bad input.
+    run failed or was lost (``summary.json`` says ``"complete": false``), 2 for bad input,
+    130 / 143 when stopped by SIGINT / SIGTERM (`fatcosim.engine.interrupt.StopSignals`, recorded
+    from the start: the runs in progress end ``interrupted``, what finished is written).
     """
-    from ..engine.tasks import Engine, RunSpec
+    from ..engine.interrupt import StopSignals
+
+    with StopSignals() as stop:
+        status = _study(directory, out, stop=stop, **options)
+    return stop.exit_status or status
+
+
+def _study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
+           seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
+           stream: TextIO | None = None, stop=None) -> int:
+    """The study of `run_study`, under its ``stop`` (`fatcosim.engine.interrupt.StopSignals`)."""
+    from ..engine.interrupt import StopSignals
+    from ..engine.tasks import Engine, EngineError, RunSpec
     from ..scenario.schema import ScenarioError, load_scenario
 
     stream = stream or sys.stderr
+    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
     directory, out = Path(directory), Path(out)
     chosen = [b for b in STUDY if blocks is None or b.name in blocks]
     if blocks is not None:
@@ -515,15 +529,15 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
         summary_path.unlink()  # never leave an old "complete" summary beside new runs
     rows: list[dict] = []
     t0 = time.perf_counter()
-    interrupted = False
     print(f"fatcosim baselines: {len(specs)} runs ({', '.join(b.name for b in chosen)}) -> {out}/",
           file=stream, flush=True)
-    with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler) as engine:
-        writer = csv.DictWriter(fh, FIELDS)
-        writer.writeheader()
-        done = 0
-        try:
-            for outcome in engine.run_many(specs):
+    try:
+        with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler) as engine:
+            stop.on_stop = engine.interrupt
+            writer = csv.DictWriter(fh, FIELDS)
+            writer.writeheader()
+            done = 0
+            for outcome in engine.run_many(specs, stop=stop):
                 p, s = by_label[outcome.label]
                 row = {"block": p.block, "case": p.case, "variant": p.variant, "law": p.law,
                        "setting": ",".join(f"{k}={v}" for k, v in p.setting), "replicate": p.replicate,
@@ -536,10 +550,17 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
                     el = time.perf_counter() - t0
                     print(f"[{done}/{len(specs)}] {el:.0f} s elapsed, ~{el / done * (len(specs) - done):.0f} s left",
                           file=stream, flush=True)
-        except KeyboardInterrupt:
-            interrupted = True
-            print(f"interrupted: writing what the {len(rows)} finished runs give", file=stream)
-        info = engine.info
+            info, lost = engine.info, engine.lost
+    except EngineError as exc:
+        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
+        return stop.exit_status or 2
+    interrupted = stop.signum is not None
+    n_lost = sum(r["status"] == "lost" for r in rows)
+    if lost or n_lost:
+        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {len(specs)} run(s) not finished "
+              "(status lost); the study is incomplete", file=stream)
+    if interrupted:
+        print(f"{stop.name}: writing what the {len(rows)} finished runs give", file=stream)
     aggs = aggregate(rows)
     figures = []
     names = {r["block"] for r in rows}
@@ -557,7 +578,8 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
           f"Contact latches fired on noise alone (true f_e <= 0 at the latch): {n_false} of {len(rows)} runs.", ""]
     md += [f"![{f}]({f})" for f in figures] + ["", tables_markdown(aggs)]
     (out / "baselines.md").write_text("\n".join(md) + "\n")
-    summary = {"complete": not interrupted and len(rows) == len(specs), "runs": len(rows), "planned": len(specs),
+    summary = {"complete": not interrupted and not n_lost and len(rows) == len(specs), "runs": len(rows),
+               "planned": len(specs), "lost": n_lost, "interrupted_by": stop.name,
                "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(directory),
                "blocks": [b.name for b in chosen], "figures": figures, "aggregates": aggs,
                "wall_s": time.perf_counter() - t0}
@@ -566,7 +588,7 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     os.replace(tmp, summary_path)  # last: its "complete" flag says the folder is whole
     print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
           file=stream)
-    return 1 if (interrupted or n_failed) else 0
+    return stop.exit_status or (1 if n_failed else 0)
 
 
 # --------------------------------------------------------------------------- report section

@@ -42,6 +42,11 @@ __all__ = [
     "AGREE_TOL",
 ]
 
+#: Samples a run's figures are drawn from, at most (every k-th and the last): a long run's
+#: figures take seconds, not minutes; after SIGINT/SIGTERM, :data:`STOPPED_FIGURE_ROWS`, so the
+#: interrupted report is written within seconds (docs/execution.md).
+FIGURE_ROWS, STOPPED_FIGURE_ROWS = 20000, 2000
+
 #: |ours - expected| at or below which a figure "agrees" with equations.md §7 [N].
 AGREE_TOL = 1e-3
 
@@ -331,20 +336,23 @@ def plan_figures(scenarios, metrics: dict | None = None) -> list[FigureSpec]:
     return specs
 
 
-def make_figure(spec: FigureSpec, out: str | Path, t_eval: float | None = 0.15):
+def make_figure(spec: FigureSpec, out: str | Path, t_eval: float | None = 0.15, max_rows: int | None = None):
     """Build an overlay or weights figure from ``out/runs/<name>/result.csv``; returns the Figure.
 
     Runs whose result.csv is missing or empty are left out (a run that failed
-    before its first sample).
+    before its first sample). Each run is drawn from at most about ``max_rows`` samples
+    (default :data:`FIGURE_ROWS`; every k-th and the last).
     """
     from .plots import overlay_figure, weights_figure
-    from ..engine.results import read_csv
+    from ..engine.results import thin_csv
 
     runs = []
     for name, label in zip(spec.runs, spec.labels):
         csv = Path(out) / "runs" / name / "result.csv"
         if csv.is_file():
-            cols = read_csv(csv)
+            with open(csv) as f:
+                n_rows = sum(1 for _ in f) - 1
+            cols = thin_csv(csv, max(1, n_rows), max_rows or FIGURE_ROWS)
             needed = ["w_norm"] if spec.kind == "weights" else [spec.signal, spec.extra_ref]
             if len(cols.get("time", ())) and all(n in cols for n in needed if n):
                 runs.append((label, cols))
@@ -361,13 +369,14 @@ def make_figure(spec: FigureSpec, out: str | Path, t_eval: float | None = 0.15):
     return fig
 
 
-def _render_figures(specs, scenarios, out: Path, stream: TextIO | None = None) -> list[dict]:
+def _render_figures(specs, scenarios, out: Path, stream: TextIO | None = None,
+                    max_rows: int | None = None) -> list[dict]:
     """Make (or copy) every planned figure; one that fails is left out with a warning line."""
     (out / "figures").mkdir(parents=True, exist_ok=True)
     manifest = []
     for spec in specs:
         try:
-            entry = _render_one(spec, scenarios, out)
+            entry = _render_one(spec, scenarios, out, max_rows)
         except Exception as exc:  # a figure must not cost the report
             print(f"warning: figure {spec.id} left out: {type(exc).__name__}: {exc}", file=stream or sys.stderr)
             continue
@@ -377,7 +386,7 @@ def _render_figures(specs, scenarios, out: Path, stream: TextIO | None = None) -
     return manifest
 
 
-def _render_one(spec: FigureSpec, scenarios, out: Path) -> dict | None:
+def _render_one(spec: FigureSpec, scenarios, out: Path, max_rows: int | None = None) -> dict | None:
     from .plots import save
 
     by = {s.name: s for s in scenarios}
@@ -391,7 +400,7 @@ def _render_one(spec: FigureSpec, scenarios, out: Path) -> dict | None:
                   else ["x", "x_e", "x'_e", "x_d", "x_d (5)", "y", "y_d", "e_y"])
     else:
         t_eval = by[spec.runs[0]].run.t_eval if spec.signal in ("e_f", "f_e") else None
-        fig = make_figure(spec, out, t_eval=t_eval)
+        fig = make_figure(spec, out, t_eval=t_eval, max_rows=max_rows)
         if fig is None:
             return None
         save(fig, target)
@@ -725,10 +734,11 @@ def markdown_to_html(md: str, title: str = "fatcosim report") -> str:
 # --------------------------------------------------------------------------- driver
 
 
-def _write_run(runs_root: Path, scenario, outcome) -> dict:
-    """One outcome's folder ``runs_root/<name>/`` (written here, on the client) and its entry."""
+def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None) -> dict:
+    """One outcome's folder ``runs_root/<name>/`` (written here, on the client) and its entry; its
+    figures from at most about ``max_rows`` samples (default :data:`FIGURE_ROWS`)."""
     from ..engine.outdir import StagedDir
-    from ..engine.results import finish_run, write_csv
+    from ..engine.results import finish_run, thin_columns, write_csv
 
     staged = StagedDir(runs_root, scenario.name)
     cols = outcome.columns
@@ -736,7 +746,8 @@ def _write_run(runs_root: Path, scenario, outcome) -> dict:
     try:
         if cols is not None:
             write_csv(staged.path / "result.csv", cols)  # decimated on the worker already
-        finish_run(staged.path, scenario, outcome.metrics, outcome.log, columns=cols, plots=has_csv)
+        finish_run(staged.path, scenario, outcome.metrics, outcome.log, plots=has_csv,
+                   columns=thin_columns(cols, max_rows or FIGURE_ROWS) if has_csv else cols)
         staged.commit()
     finally:
         staged.discard()
@@ -786,7 +797,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     """
     import dataclasses
 
-    from ..engine.interrupt import StopSignals, Stopped, exit_status
+    from ..engine.interrupt import StopSignals, exit_status
     from ..engine.outdir import OutputError, OutputLock, StagedDir, remove_stale
     from ..engine.tasks import Engine, EngineError, RunSpec
 
@@ -830,13 +841,20 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     try:
         remove_stale(out.parent, out.name + ".")  # what a killed report into OUT left
         staged = StagedDir(out.parent, out.name)
+        # from the first run to the report's commit a signal is recorded, never fatal: what had
+        # finished is written, however late it comes
+        stop = StopSignals()
         try:
-            status = _run_report(staged.path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu,
-                                 paths, started, t_start, stream, Engine, EngineError, RunSpec,
-                                 StopSignals, Stopped, exit_status)
-            if status == EXIT_INPUT:
-                return status
-            staged.commit()
+            with stop:
+                status = _run_report(staged.path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu,
+                                     paths, started, t_start, stream, Engine, EngineError, RunSpec,
+                                     stop, exit_status)
+                if status == EXIT_INPUT or not (staged.path / "summary.json").is_file():
+                    return status  # nothing ran: the previous report (if any) stays
+                staged.commit()
+            if stop.signum is not None and status < 128:  # it came while the report was written
+                print(f"{stop.name}: came while the report was written; it is complete", file=stream)
+                status = exit_status(stop.signum)
         finally:
             staged.discard()
     finally:
@@ -845,27 +863,24 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
 
 
 def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu, paths, started,
-                t_start, stream, Engine, EngineError, RunSpec, StopSignals, Stopped, exit_status) -> int:
+                t_start, stream, Engine, EngineError, RunSpec, stop, exit_status) -> int:
     runs_root = work / "runs"
     runs_root.mkdir(parents=True, exist_ok=True)
     N = len(scenarios)
     by_name = {s.name: s for s in scenarios}
     file_of = {s.name: str(f) for f, s in zip(files, scenarios)}
     results: dict[str, dict] = {}
-    stop = StopSignals()
     try:
         engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler)
-        with stop:
-            stop.armed = True
-            try:
-                engine.start()
-            finally:
-                stop.armed = False
+        stop.on_stop = engine.interrupt
+        engine.start()  # a signal meanwhile is recorded (and answered just below)
     except EngineError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    except Stopped:
+        if stop.signum is None:
+            print(f"error: {exc}", file=stream)
+            return EXIT_INPUT
+    if stop.signum is not None:
         engine.close()
+        print(f"{stop.name}: stopped while the engine started; no run started, no report written", file=stream)
         return exit_status(stop.signum)
     engine_info = engine.info
     where = (f"a local Dask cluster of {engine_info['workers']} worker(s)" if engine_info.get("local_cluster")
@@ -876,43 +891,33 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
 
     def record(outcome) -> None:
         s = by_name[outcome.label]
-        r = _write_run(runs_root, s, outcome)
+        r = _write_run(runs_root, s, outcome, _max_rows(stop))
         r["file"] = file_of[s.name]
         outcome.columns = None  # written: free the samples
         results[s.name] = r
-        print(f"[{len(results)}/{N}] " + _progress_line(r), file=stream, flush=True)
+        if outcome.status != "lost":  # the lost runs are one line together, below
+            print(f"[{len(results)}/{N}] " + _progress_line(r), file=stream, flush=True)
 
     specs = [RunSpec(s, s.name, keep_samples=True) for s in run_scenarios]
     try:
-        with stop:
-            it = engine.run_many(specs)
-            while stop.signum is None:
-                stop.armed = True
-                try:
-                    outcome = next(it)
-                except StopIteration:
-                    break
-                except Stopped:
-                    break
-                finally:
-                    stop.armed = False
+        for outcome in engine.run_many(specs, stop=stop):
+            if outcome.label not in results:
                 record(outcome)
-            if stop.signum is not None:
-                print(f"{stop.name}: interrupting the runs in progress ...", file=stream, flush=True)
-                for outcome in engine.stop():
-                    if outcome.label not in results:
-                        if outcome.status == "interrupted":
-                            outcome.metrics["reason"] = f"interrupted by {stop.name}"
-                        record(outcome)
     finally:
         engine.close()
-    interrupted = stop.signum is not None
+    # a signal that came after every run was back (while the engine closed) interrupted nothing
+    interrupted = stop.signum is not None and (len(results) < N or any(
+        r["metrics"].get("status") == "interrupted" for r in results.values()))
+    n_lost = sum(1 for r in results.values() if r["metrics"].get("status") == "lost")
+    if engine.lost or n_lost:
+        print(f"error: {engine.lost or 'the engine lost runs'}: {n_lost} of {N} run(s) not finished "
+              "(status lost); the report is incomplete", file=stream, flush=True)
     if interrupted:
         print(f"interrupted: writing the report of the {len(results)} finished scenario(s)", file=stream)
     # the report covers the scenarios that have an outcome
     scenarios = [s for s in scenarios if s.name in results]
     specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
-    manifest = _render_figures(specs, scenarios, work, stream)
+    manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop))
     wall = time.perf_counter() - t_start
     text = _write_report(work, scenarios, results, manifest, wall, started, default_fmu, [str(p) for p in paths],
                          interrupted=stop.name if interrupted else None, engine_info=engine_info, n_planned=N)
@@ -923,8 +928,10 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
         statuses[st] = statuses.get(st, 0) + 1
     summary = {"generated": started, "wall_s": wall, "versions": _versions(),
                "inputs": [str(p) for p in paths], "agree_tol": AGREE_TOL,
-               "interrupted": interrupted, "interrupted_by": stop.name,
+               "interrupted": interrupted, "interrupted_by": stop.name if interrupted else None,
                "planned": N, "finished": len(results), "statuses": statuses,
+               # every planned run came back with its own result: not interrupted, none lost
+               "complete": not interrupted and not n_lost and len(results) == N, "lost": n_lost,
                "engine": engine_info, "scenarios": {}}
     status = EXIT_FAILED if interrupted else EXIT_OK
     for s in scenarios:
@@ -948,6 +955,11 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
     print(f"wrote {Path(str(work)).parent / _final_name(work) / 'report.md'} ({len(manifest)} figures; "
           f"{n_bad} of {len(scenarios)} stopped early) in {wall:.1f} s", file=stream)
     return exit_status(stop.signum) if interrupted else status
+
+
+def _max_rows(stop) -> int:
+    """How many samples a figure draws of each run: fewer once a signal asked to stop."""
+    return FIGURE_ROWS if stop.signum is None else STOPPED_FIGURE_ROWS
 
 
 def _final_name(work: Path) -> str:

@@ -16,8 +16,8 @@ on the engine (:mod:`fatcosim.engine.tasks`). Output, in ``DIR``:
 - ``runs/<point>/<scenario>/`` only with ``--keep-traces`` (result.csv, metrics.json)
   or ``--member-plots`` (also force.png, position.png).
 
-A crash or Ctrl-C leaves ``sweep.partial.csv`` and no ``sweep.json``: never a folder
-that looks complete. See ``docs/tuning.md``.
+A crash, SIGINT / SIGTERM or a lost scheduler leaves ``sweep.partial.csv`` and no
+``sweep.json``: never a folder that looks complete. See ``docs/tuning.md``.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from .space import SpaceError, parse_grid, parse_range, unit_samples
 
 __all__ = ["SweepError", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
 
 class SweepError(ValueError):
@@ -295,23 +295,45 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
     return fig
 
 
-def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
-              withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (), samples: int | None = None,
-              seed: int = 0, method: str = "lhs", sets: Sequence[str] = (), jobs: int | None = None,
-              scheduler: str | None = None, keep_traces: bool = False, member_plots: bool = False,
-              fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None) -> int:
-    """Run a sweep and write its folder (see the module docstring).
+def run_sweep(files: Sequence[str | Path], out: str | Path, **options) -> int:
+    """Run a sweep and write its folder (see the module docstring); ``options`` are the
+    keywords of `_sweep` (``grids``, ``withs``, ``randoms``, ``samples``, ...).
+
+    SIGINT and SIGTERM are recorded from the start, never fatal
+    (`fatcosim.engine.interrupt.StopSignals`): the runs in progress end ``interrupted`` with
+    their samples, no further run starts, what finished is written, and the exit status is
+    130 / 143 however late the signal came.
+    """
+    from ..engine.interrupt import StopSignals
+
+    with StopSignals() as stop:
+        status = _sweep(files, out, stop=stop, **options)
+    return stop.exit_status or status
+
+
+def _sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
+           withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (), samples: int | None = None,
+           seed: int = 0, method: str = "lhs", sets: Sequence[str] = (), jobs: int | None = None,
+           scheduler: str | None = None, keep_traces: bool = False, member_plots: bool = False,
+           fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
+           stop=None) -> int:
+    """Run a sweep and write its folder (see the module docstring); `run_sweep` does it under a
+    ``stop`` (`fatcosim.engine.interrupt.StopSignals`).
 
     Returns
     -------
     int
         0 every member ran to the end; 1 some member diverged or failed (all rows are
         written); 2 bad input (nothing run); 3 the plant FMU could not be built;
-        130 interrupted (``sweep.partial.csv`` holds the rows done).
+        130 / 143 stopped by SIGINT / SIGTERM (``sweep.partial.csv`` holds the rows done, the
+        runs in progress ``interrupted``); 1 also when the engine lost runs (status ``lost``:
+        ``sweep.partial.csv``, no ``sweep.json``).
     """
-    from ..engine.tasks import Engine
+    from ..engine.interrupt import StopSignals
+    from ..engine.tasks import Engine, EngineError
 
     stream = stream or sys.stderr
+    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
     t0 = time.perf_counter()
     try:
         if not files:
@@ -340,7 +362,6 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
           file=stream, flush=True)
     rows: list[dict] = []
     metric_names: list[str] = []
-    interrupted = False
     last = [0.0]
 
     def progress(done, n):
@@ -351,10 +372,12 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
             print(f"[{done}/{n}] {el:.1f} s, {done / el:.1f} runs/s", file=stream, flush=True)
 
     engine_info: dict = {}
+    lost = None
     try:
         with Engine(jobs=jobs, scheduler=scheduler) as engine:
+            stop.on_stop = engine.interrupt
             engine_info = dict(engine.info)
-            for o in engine.run_many(specs, progress):
+            for o in engine.run_many(specs, progress, stop=stop):
                 i, spec = by_label[o.label]
                 point_index = int(o.label.split("/", 1)[0])
                 m = scalar_metrics(o.metrics)
@@ -365,8 +388,15 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
                              "status": o.status, **m, "_order": i})
                 if (keep_traces or member_plots) and o.columns is not None:
                     _save_member(o, spec, out / "runs" / str(point_index), member_plots)
-    except KeyboardInterrupt:
-        interrupted = True
+            lost = engine.lost
+    except EngineError as exc:
+        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
+        return stop.exit_status or EXIT_INPUT
+    interrupted = stop.signum is not None
+    n_lost = sum(1 for r in rows if r["status"] == "lost")
+    if lost or n_lost:
+        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {total} run(s) not finished (status lost)",
+              file=stream)
     rows.sort(key=lambda r: r["_order"])
     header = ["point", *keys, "scenario", "status", *metric_names]
 
@@ -376,11 +406,11 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
               for v in (r["point"][k] for k in keys)]
         return [r["index"], *pv, r["scenario"], r["status"], *metric_row(r, metric_names)]
 
-    if interrupted:
+    if interrupted or n_lost:
         _write_csv(out / "sweep.partial.csv", header, [cells(r) for r in rows])
-        print(f"interrupted: {len(rows)} of {total} run(s) in {out / 'sweep.partial.csv'}; no sweep.json written",
-              file=stream)
-        return EXIT_INTERRUPTED
+        print(f"{stop.name + ': ' if interrupted else ''}{len(rows) - n_lost} of {total} run(s) finished, in "
+              f"{out / 'sweep.partial.csv'}; no sweep.json written", file=stream)
+        return stop.exit_status or EXIT_FAILED
     _write_csv(out / "sweep.csv", header, [cells(r) for r in rows])
     figures = []
     try:

@@ -43,7 +43,7 @@ from typing import Sequence, TextIO
 import numpy as np
 
 from .space import SpaceError, parse_range
-from .sweep import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, SweepError
+from .sweep import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK, SweepError
 
 __all__ = ["PENALTY", "OBJECTIVES", "TuneError", "score", "run_tune", "CHECKPOINT"]
 
@@ -58,6 +58,10 @@ _KEPT = ("status", "reason", "max_abs_ef", "rms_ef", "max_abs_ef_contact", "max_
 
 class TuneError(SweepError):
     """Bad input for a tune (one line, exit status 2)."""
+
+
+class _Halt(Exception):
+    """A batch that cannot count: the command was stopped (SIGINT/SIGTERM) or the engine lost runs."""
 
 
 def score(members: Sequence[dict], objective: str = "worst_max_abs_ef", ey_weight: float = 0.0) -> float:
@@ -125,8 +129,11 @@ def _load(files, sets):
     return out
 
 
-def _evaluate(engine, files, names, base_sets, candidates, first_index, keep_samples=False):
-    """Every candidate (dict key -> value) at every scenario; returns (members per candidate, columns)."""
+def _evaluate(engine, files, names, base_sets, candidates, first_index, keep_samples=False, stop=None):
+    """Every candidate (dict key -> value) at every scenario; returns (members per candidate, columns).
+
+    Raises `_Halt` when ``stop`` (the command's StopSignals) was triggered or the engine lost runs:
+    that batch is not told to CMA-ES (the checkpoint of the last whole batch stays)."""
     from ..engine.tasks import RunSpec
     from ..scenario.overlay import format_set
 
@@ -141,13 +148,17 @@ def _evaluate(engine, files, names, base_sets, candidates, first_index, keep_sam
                 mem[s.name] = None
                 specs.append(RunSpec(s, f"{first_index + j}/{s.name}", keep_samples))
         members.append(mem)
-    for o in engine.run_many(specs):
+    for o in engine.run_many(specs, stop=stop):
+        if o.status == "lost":
+            raise _Halt(engine.lost or "the engine lost runs")
         idx, name = o.label.split("/", 1)
         m = {k: o.metrics.get(k) for k in _KEPT}
         m["status"] = o.status
         members[int(idx) - first_index][name] = m
         if keep_samples and o.columns is not None:
             columns[(int(idx) - first_index, name)] = o.columns
+    if stop is not None and stop.signum is not None:
+        raise _Halt(stop.name)
     return members, columns
 
 
@@ -243,23 +254,45 @@ def _config(files, params, objective, ey_weight, budget, seed, popsize, sigma0, 
             "popsize": popsize, "sigma0": float(sigma0), "sets": list(sets), "fmu": str(fmu) if fmu else None}
 
 
-def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params: Sequence[str] = (),
-             objective: str = "worst_max_abs_ef", ey_weight: float = 0.0, budget: int = 400, seed: int = 0,
-             popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
-             jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
-             fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None) -> int:
-    """Tune, or carry on a tune (``resume=DIR``); see the module docstring.
+def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", **options) -> int:
+    """Tune, or carry on a tune (``resume=DIR``); ``options`` are the keywords of `_tune` (``params``,
+    ``objective``, ``budget``, ``seed``, ...); see the module docstring.
+
+    SIGINT and SIGTERM are recorded from the start, never fatal
+    (`fatcosim.engine.interrupt.StopSignals`): the runs in progress are interrupted, the batch
+    they belong to is not counted (the checkpoint of the last whole batch stays, for
+    ``--resume``), and the exit status is 130 / 143.
+    """
+    from ..engine.interrupt import StopSignals
+
+    with StopSignals() as stop:
+        status = _tune(files, out, stop=stop, **options)
+    return stop.exit_status or status
+
+
+def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params: Sequence[str] = (),
+          objective: str = "worst_max_abs_ef", ey_weight: float = 0.0, budget: int = 400, seed: int = 0,
+          popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
+          jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
+          fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
+          stop=None) -> int:
+    """Tune, or carry on a tune (``resume=DIR``); `run_tune` does it under a ``stop``
+    (`fatcosim.engine.interrupt.StopSignals`).
 
     Returns
     -------
     int
         0 done; 1 done, but the best point still has a member that did not complete;
-        2 bad input; 3 the FMU build failed; 130 interrupted (the checkpoint of the
-        last finished batch is kept).
+        2 bad input; 3 the FMU build failed; 130 / 143 stopped by SIGINT / SIGTERM (the
+        checkpoint of the last finished batch is kept); 1 also when the engine lost runs (the
+        same checkpoint, one line on ``stream``).
     """
     import cma
 
-    from ..engine.tasks import Engine
+    from ..engine.interrupt import StopSignals
+    from ..engine.tasks import Engine, EngineError
+
+    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
     from ..scenario.overlay import get_value
 
     stream = stream or sys.stderr
@@ -356,6 +389,7 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
     engine_info: dict = {}
     try:
         with Engine(jobs=jobs, scheduler=scheduler) as engine:
+            stop.on_stop = engine.interrupt
             engine_info = dict(engine.info)
             if state is None:
                 np.random.seed(cfg["seed"] + 1)
@@ -370,7 +404,7 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
                       f"{es.popsize} x {n_gen} generation(s) = {es.popsize * n_gen} evaluation(s) "
                       f"({es.popsize * n_gen * len(files)} runs) -> {out}/", file=stream, flush=True)
                 # evaluation 0, the "before": every file as given (its own values of the keys)
-                members, _ = _evaluate(engine, files, names, base_sets, [{}], 0)
+                members, _ = _evaluate(engine, files, names, base_sets, [{}], 0, stop=stop)
                 history: list[dict] = []
                 h = _record(history, 0, 0, x0_values, members[0], obj, w)
                 print(f"[before] {obj} = {h['objective']:.4g} N ({h['status']})", file=stream, flush=True)
@@ -390,7 +424,7 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
                 X = es.ask()
                 cands = [{r.key: r.value(u) for r, u in zip(ranges, x)} for x in X]
                 first = len(history)
-                members, _ = _evaluate(engine, files, names, base_sets, cands, first)
+                members, _ = _evaluate(engine, files, names, base_sets, cands, first, stop=stop)
                 vals = [_record(history, first + j, g, c, m, obj, w)["objective"]
                         for j, (c, m) in enumerate(zip(cands, members))]
                 es.tell(X, vals)
@@ -406,11 +440,17 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
                                  for k, v in dict(es.stop()).items()}
             # the final runs: before and after with their samples, for tune.json and the figures
             best = _best(history)
-            members, cols = _evaluate(engine, files, names, base_sets, [{}, best["values"]], 0, keep_samples=True)
-    except KeyboardInterrupt:
-        print(f"interrupted: the checkpoint of the last finished batch is in {out / CHECKPOINT}; "
-              f"carry on with: fatcosim tune --resume {out}", file=stream)
-        return EXIT_INTERRUPTED
+            members, cols = _evaluate(engine, files, names, base_sets, [{}, best["values"]], 0, keep_samples=True,
+                                      stop=stop)
+    except _Halt as exc:
+        head = f"{stop.name}: stopped" if stop.signum is not None else f"error: {exc}"
+        print(f"{head}; the checkpoint of the last finished batch is in {out / CHECKPOINT}; carry on with: "
+              f"fatcosim tune --resume {out}" if (out / CHECKPOINT).is_file() else f"{head}; nothing to resume",
+              file=stream)
+        return stop.exit_status or EXIT_FAILED
+    except EngineError as exc:
+        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
+        return stop.exit_status or EXIT_INPUT
     return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream)
 
 
