@@ -306,6 +306,11 @@ class Engine:
 
         try:
             if self.scheduler:
+                # as for the local cluster (silence_logs): a lost scheduler is the runs' status
+                # (lost) and one line of the command's, never Dask's tracebacks on stderr
+                for name in ["distributed", *logging.root.manager.loggerDict]:
+                    if name.split(".")[0] == "distributed":
+                        logging.getLogger(name).setLevel(logging.CRITICAL)
                 self.client = Client(self.scheduler, timeout="10s")
             else:
                 n = max(1, self.jobs or os.cpu_count() or 1)
