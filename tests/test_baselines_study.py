@@ -3,6 +3,8 @@ end-to-end run on the engine, the report's comparison table and the CLI."""
 import csv
 import json
 import math
+import os
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -174,21 +176,23 @@ def test_interrupted_study_keeps_what_finished_and_says_incomplete(tmp_path, pla
     monkeypatch.setattr(master, "resolve_fmu", lambda s: plant_fmu)
     real = tasks.Engine.run_many
 
-    def three_then_ctrl_c(self, specs, progress=None):
-        for i, outcome in enumerate(real(self, specs, progress)):
+    def three_then_ctrl_c(self, specs, progress=None, batch=None, stop=None):
+        for i, outcome in enumerate(real(self, specs, progress, batch, stop)):
             if i == 3:
-                raise KeyboardInterrupt
+                os.kill(os.getpid(), signal.SIGINT)
             yield outcome
 
     monkeypatch.setattr(tasks.Engine, "run_many", three_then_ctrl_c)
     out = tmp_path / "study"
     (out).mkdir()
     (out / "summary.json").write_text('{"complete": true}')  # an old, complete summary
-    assert bl.run_study(BASE, out, blocks=["bias"]) == 1
+    assert bl.run_study(BASE, out, blocks=["bias"]) == 130
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["complete"] is False and summary["runs"] == 3 and summary["planned"] == 8
+    # the four outcomes before the Ctrl-C, and those the engine had finished by then: never all eight
+    assert summary["complete"] is False and 4 <= summary["runs"] < 8 and summary["planned"] == 8
+    assert summary["interrupted_by"] == "SIGINT"
     with open(out / "runs.csv") as fh:
-        assert len(list(csv.DictReader(fh))) == 3
+        assert len(list(csv.DictReader(fh))) == summary["runs"]
 
 
 @pytest.mark.parametrize("law, tuned", [("fat", 0.0126956), ("switched_stiffness", 0.0110295),

@@ -176,13 +176,14 @@ def test_report_group_signal(tmp_path, fault_fmus, sig, code, target):
     name = signal.Signals(sig).name
     assert summary["interrupted_by"] == name and summary["complete"] is False
     sc = summary["scenarios"]
-    # the two in progress are interrupted with their samples; the third never started
-    assert set(sc) == {"slow_a", "slow_b"}, sc.keys()
-    for n in ("slow_a", "slow_b"):
+    # the two in progress (Dask picks which) are interrupted with their samples; the third never started
+    assert len(sc) == 2 and set(sc) < {"slow_a", "slow_b", "slow_c"}, sc.keys()
+    (not_started,) = {"slow_a", "slow_b", "slow_c"} - set(sc)
+    for n in sc:
         assert sc[n]["status"] == "interrupted" and sc[n]["reason"] == f"interrupted by {name}", sc[n]
         rows = len(read_csv(out / "runs" / n / "result.csv")["time"])
         assert 1 < rows == sc[n]["metrics"]["steps"] + 1 < 601
-    assert not (out / "runs" / "slow_c").exists()
+    assert not (out / "runs" / not_started).exists()
     assert f"**Interrupted** by {name}" in (out / "report.md").read_text()
     _wait_for(lambda: not [k for k in kids if _alive(k)], 15, "the plant children to be gone")
 
@@ -206,17 +207,21 @@ def test_report_signal_while_the_figures_are_written(tmp_path, plant_fmu):
     assert p.returncode == 130, err
     assert "Traceback" not in err, err
     assert "came while the report was written" in err, err
+    assert len([line for line in err.splitlines() if line.startswith("SIGINT")]) <= 2
     assert took < EXIT_S
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is False and summary["complete"] is True
     assert {v["status"] for v in summary["scenarios"].values()} == {"complete"}
     assert (out / "report.md").is_file() and (out / "report.html").is_file()
-    assert len(json.loads((out / "figures" / "figures.json").read_text())) == 4  # Figs. 2 and 3
+    # Figs. 2 and 3, or those drawn within report.STOPPED_FIGURE_S of the signal, the rest counted
+    assert len(json.loads((out / "figures" / "figures.json").read_text())) + summary["figures_left_out"] == 4
     assert not list(tmp_path.glob(".rep.part-*"))
 
 
 def test_report_ctrl_c_while_the_cluster_starts(tmp_path, plant_fmu):
-    """A Ctrl-C while the local workers start is not lost: exit 130, one line, no report."""
+    """A Ctrl-C while the local workers start is not lost: exit 130, one line, no report. (A worker
+    still importing Python may die of it and print the interpreter's own KeyboardInterrupt: the
+    command's output has no traceback of its own.)"""
     out = tmp_path / "rep"
     p = _start("report", S40K, "--out", out, "--jobs", "2")
 
@@ -230,7 +235,8 @@ def test_report_ctrl_c_while_the_cluster_starts(tmp_path, plant_fmu):
     t = _signal(p, signal.SIGINT, "group")
     err, took = _finish(p, t)
     assert p.returncode == 130, err
-    assert "Traceback" not in err and "SIGINT" in err, err
+    assert "SIGINT: stopped while the engine started; no run started, no report written" in err, err
+    assert "fatcosim/" not in err, err  # no traceback through fatcosim's code
     assert took < EXIT_S
     assert not out.exists()
 

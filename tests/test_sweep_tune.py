@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import tomllib
 from pathlib import Path
 
@@ -301,11 +302,11 @@ def test_tune_resume_after_interrupt_ends_where_an_uninterrupted_tune_does(tmp_p
     real = Engine.run_many
     calls = {"n": 0}
 
-    def flaky(self, specs, progress=None):
+    def flaky(self, specs, progress=None, batch=None, stop=None):
         calls["n"] += 1
-        if calls["n"] == 3:  # the baseline, generation 1, then Ctrl-C during generation 2
-            raise KeyboardInterrupt
-        return real(self, specs, progress)
+        if calls["n"] == 3:  # the baseline, generation 1, then Ctrl-C as generation 2 starts
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(self, specs, progress, batch, stop)
 
     monkeypatch.setattr(Engine, "run_many", flaky)
     assert _tune(out, plant_fmu, engine_kwargs) == 130
@@ -363,15 +364,18 @@ def test_sweep_interrupted_leaves_no_complete_looking_folder(tmp_path, plant_fmu
     out = tmp_path / "int"
     real = Engine.run_many
 
-    def interrupted(self, specs, progress=None):
-        it = real(self, specs, progress)
+    def interrupted(self, specs, progress=None, batch=None, stop=None):
+        it = real(self, specs, progress, batch, stop)
         yield next(it)
-        raise KeyboardInterrupt
+        os.kill(os.getpid(), signal.SIGINT)  # a Ctrl-C after the first run: the rest are not waited for
+        yield from it
 
     monkeypatch.setattr(Engine, "run_many", interrupted)
     assert run_sweep([KE10], out, grids=["controller.k_f=30,40,50"], sets=[SHORT], fmu=plant_fmu) == 130
     assert not (out / "sweep.csv").exists() and not (out / "sweep.json").exists()
-    assert len(list(csv.DictReader(open(out / "sweep.partial.csv")))) == 1
+    # the first row, and those the engine had finished or interrupted by then (never a run started later)
+    rows = list(csv.DictReader(open(out / "sweep.partial.csv")))
+    assert 1 <= len(rows) <= 3 and rows[0]["status"] == "complete"
     # a new sweep into the same folder replaces the old one's files whole
     monkeypatch.setattr(Engine, "run_many", real)
     assert run_sweep([KE10], out, grids=["controller.k_f=30"], sets=[SHORT], fmu=plant_fmu) == 0

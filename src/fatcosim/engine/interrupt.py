@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 from typing import Callable
 
 __all__ = ["StopSignals", "Stopped", "exit_status", "STOP_SIGNALS"]
@@ -41,6 +42,8 @@ class StopSignals:
         #: Raise :class:`Stopped` on the first signal (set it only around a blocking wait).
         self.armed = raise_first
         self.signum: int | None = None
+        #: ``time.monotonic()`` of the first signal (None before).
+        self.at: float | None = None
         self._raised = False
         self._old: dict = {}
 
@@ -57,7 +60,7 @@ class StopSignals:
     def _handler(self, signum, frame) -> None:
         first = self.signum is None
         if first:
-            self.signum = signum
+            self.signum, self.at = signum, time.monotonic()
         if self.on_stop is not None:
             self.on_stop(signum)
         if self.armed and not self._raised:

@@ -46,6 +46,9 @@ __all__ = [
 #: figures take seconds, not minutes; after SIGINT/SIGTERM, :data:`STOPPED_FIGURE_ROWS`, so the
 #: interrupted report is written within seconds (docs/execution.md).
 FIGURE_ROWS, STOPPED_FIGURE_ROWS = 20000, 2000
+#: Seconds after SIGINT/SIGTERM during which a report still draws figures; those left are left
+#: out (counted in summary.json's ``figures_left_out``), so the command exits within seconds.
+STOPPED_FIGURE_S = 5.0
 
 #: |ours - expected| at or below which a figure "agrees" with equations.md §7 [N].
 AGREE_TOL = 1e-3
@@ -370,11 +373,14 @@ def make_figure(spec: FigureSpec, out: str | Path, t_eval: float | None = 0.15, 
 
 
 def _render_figures(specs, scenarios, out: Path, stream: TextIO | None = None,
-                    max_rows: int | None = None) -> list[dict]:
-    """Make (or copy) every planned figure; one that fails is left out with a warning line."""
+                    max_rows: int | None = None, may_draw=None) -> list[dict]:
+    """Make (or copy) every planned figure; one that fails is left out with a warning line.
+    ``may_draw()`` False: the figures still to draw are left out (copies are still made)."""
     (out / "figures").mkdir(parents=True, exist_ok=True)
     manifest = []
     for spec in specs:
+        if spec.kind != "copy" and may_draw is not None and not may_draw():
+            continue
         try:
             entry = _render_one(spec, scenarios, out, max_rows)
         except Exception as exc:  # a figure must not cost the report
@@ -734,7 +740,7 @@ def markdown_to_html(md: str, title: str = "fatcosim report") -> str:
 # --------------------------------------------------------------------------- driver
 
 
-def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None) -> dict:
+def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None, plots: bool = True) -> dict:
     """One outcome's folder ``runs_root/<name>/`` (written here, on the client) and its entry; its
     figures from at most about ``max_rows`` samples (default :data:`FIGURE_ROWS`)."""
     from ..engine.outdir import StagedDir
@@ -746,7 +752,7 @@ def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None) 
     try:
         if cols is not None:
             write_csv(staged.path / "result.csv", cols)  # decimated on the worker already
-        finish_run(staged.path, scenario, outcome.metrics, outcome.log, plots=has_csv,
+        finish_run(staged.path, scenario, outcome.metrics, outcome.log, plots=has_csv and plots,
                    columns=thin_columns(cols, max_rows or FIGURE_ROWS) if has_csv else cols)
         staged.commit()
     finally:
@@ -853,7 +859,7 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
                     return status  # nothing ran: the previous report (if any) stays
                 staged.commit()
             if stop.signum is not None and status < 128:  # it came while the report was written
-                print(f"{stop.name}: came while the report was written; it is complete", file=stream)
+                print(f"{stop.name}: came while the report was written; every run is in it", file=stream)
                 status = exit_status(stop.signum)
         finally:
             staged.discard()
@@ -891,7 +897,7 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
 
     def record(outcome) -> None:
         s = by_name[outcome.label]
-        r = _write_run(runs_root, s, outcome, _max_rows(stop))
+        r = _write_run(runs_root, s, outcome, _max_rows(stop), plots=_may_draw(stop))
         r["file"] = file_of[s.name]
         outcome.columns = None  # written: free the samples
         results[s.name] = r
@@ -917,7 +923,11 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
     # the report covers the scenarios that have an outcome
     scenarios = [s for s in scenarios if s.name in results]
     specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
-    manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop))
+    manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop), lambda: _may_draw(stop))
+    left_out = len(specs) - len(manifest)  # (after a signal: mostly those not drawn in time)
+    if stop.signum is not None and left_out:
+        print(f"{stop.name}: {left_out} figure(s) left out to stop quickly (the report again draws them)",
+              file=stream)
     wall = time.perf_counter() - t_start
     text = _write_report(work, scenarios, results, manifest, wall, started, default_fmu, [str(p) for p in paths],
                          interrupted=stop.name if interrupted else None, engine_info=engine_info, n_planned=N)
@@ -932,6 +942,7 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
                "planned": N, "finished": len(results), "statuses": statuses,
                # every planned run came back with its own result: not interrupted, none lost
                "complete": not interrupted and not n_lost and len(results) == N, "lost": n_lost,
+               "figures_left_out": left_out if stop.signum is not None else 0,
                "engine": engine_info, "scenarios": {}}
     status = EXIT_FAILED if interrupted else EXIT_OK
     for s in scenarios:
@@ -955,6 +966,11 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
     print(f"wrote {Path(str(work)).parent / _final_name(work) / 'report.md'} ({len(manifest)} figures; "
           f"{n_bad} of {len(scenarios)} stopped early) in {wall:.1f} s", file=stream)
     return exit_status(stop.signum) if interrupted else status
+
+
+def _may_draw(stop) -> bool:
+    """Whether a figure may still be drawn: always, or for :data:`STOPPED_FIGURE_S` after a signal."""
+    return stop.signum is None or time.monotonic() < stop.at + STOPPED_FIGURE_S
 
 
 def _max_rows(stop) -> int:
