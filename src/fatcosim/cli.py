@@ -17,7 +17,7 @@ EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 _WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 _EPILOG = """\
-exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out or failed
+exit status: 0 success; 1 a run diverged, tripped a limit, crashed, timed out, failed or was lost
 (results up to then are kept), or writing the results failed (a full disk: one line,
 nothing half-written kept); 2 bad input (scenario file, --set, FMU, an output folder
 fatcosim did not write, or a second writer on it); 3 the FMU build failed; 130 / 143
@@ -678,9 +678,10 @@ def build_parser() -> argparse.ArgumentParser:
                "  fatcosim baselines --only delay filter --out /tmp/d\n"
                "  fatcosim baselines --only noise --seeds 3 --out /tmp/n\n"
                "  fatcosim run scenarios/baselines/4.1_ke40k__adaptive_pid.toml --set sensor.noise=0.1\n\n"
-               "exit status: 0 every run came back (diverged runs are results); 1 some run failed, the "
-               "study was interrupted (what finished is written) or writing failed (a full disk); 2 bad input "
-               "or an OUT fatcosim did not write (docs/execution.md).\n"
+               "exit status: 0 every run came back (diverged runs are results); 1 some run failed or was "
+               "lost (what finished is written) or writing failed (a full disk); 2 bad input or an OUT "
+               "fatcosim did not write (docs/execution.md); 130 / 143 SIGINT / SIGTERM (what finished is "
+               "written, the runs in progress interrupted).\n"
                "docs: docs/baselines.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     bl.add_argument("directory", nargs="?", type=Path, default=Path("scenarios/baselines"), metavar="DIR",
@@ -711,9 +712,10 @@ def build_parser() -> argparse.ArgumentParser:
                                "--random controller.adaptation.Q1=1:100:log --samples 40 --seed 1\n"
                                "  # the paper's Fig. 4 (k'_e; the Q's scale with it): docs/tuning.md\n\n"
                                "exit status: 0 every run complete; 1 some run diverged or failed (all rows "
-                               "written) or writing failed (a full disk; no sweep.json); 2 bad input or a DIR "
-                               "fatcosim did not write (docs/execution.md); 3 the FMU build failed; 130 interrupted "
-                               "(DIR/sweep.partial.csv holds the runs done).",
+                               "written), the engine lost runs (DIR/sweep.partial.csv) or writing failed (a full "
+                               "disk; no sweep.json); 2 bad input or a DIR fatcosim did not write "
+                               "(docs/execution.md); 3 the FMU build failed; 130 / 143 SIGINT / SIGTERM "
+                               "(DIR/sweep.partial.csv holds the runs done, those in progress interrupted).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sw.add_argument("scenario", nargs="+", metavar="SCENARIO.toml", help="scenario file(s)")
     sw.add_argument("--grid", action=_AxisAction, metavar="KEY=V1,V2,...",
@@ -761,7 +763,7 @@ def build_parser() -> argparse.ArgumentParser:
                                "exit status: 0 done; 1 the best point still has a failed member, or writing failed "
                                "(a full disk; resume later); 2 bad input or a DIR fatcosim did not write "
                                "(docs/execution.md); "
-                               "3 the FMU build failed; 130 interrupted (resume with --resume DIR).",
+                               "3 the FMU build failed; 130 / 143 SIGINT / SIGTERM (resume with --resume DIR).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     tu.add_argument("scenario", nargs="*", metavar="SCENARIO.toml", help="scenario file(s) scored together")
     tu.add_argument("--param", action="append", metavar="KEY=LO:HI[:log]",
@@ -802,13 +804,21 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "jobs", None) is not None and args.jobs < 1:  # every command with --jobs
         print(f"error: --jobs must be >= 1, got {args.jobs}", file=sys.stderr)
         return EXIT_INPUT
+    from .engine.interrupt import StopSignals, Stopped, exit_status
+
     try:
-        return args.func(args)
+        # SIGINT and SIGTERM before (and after) a command's own handling of them: the same exit
+        # status, 130 / 143, one line and no traceback, whatever the command was doing
+        with StopSignals(raise_first=True):
+            return args.func(args)
     except _BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:  # a Ctrl-C before the runs' own handling is in place
-        print("interrupted", file=sys.stderr)
+    except Stopped as exc:
+        print(f"{exc}: stopped before any run started", file=sys.stderr)
+        return exit_status(exc.signum)
+    except KeyboardInterrupt:  # a Ctrl-C before the handling above is in place
+        print("SIGINT: stopped before any run started", file=sys.stderr)
         return 130
     except OSError as exc:  # a full disk where a command did not catch it itself: one line, no traceback
         if exc.errno not in _WRITE_ERRNOS:

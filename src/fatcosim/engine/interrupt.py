@@ -12,9 +12,13 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 from typing import Callable
 
-__all__ = ["StopSignals", "Stopped", "exit_status"]
+__all__ = ["StopSignals", "Stopped", "exit_status", "STOP_SIGNALS"]
+
+#: The signals that stop a command.
+STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
 
 
 class Stopped(BaseException):
@@ -38,6 +42,8 @@ class StopSignals:
         #: Raise :class:`Stopped` on the first signal (set it only around a blocking wait).
         self.armed = raise_first
         self.signum: int | None = None
+        #: ``time.monotonic()`` of the first signal (None before).
+        self.at: float | None = None
         self._raised = False
         self._old: dict = {}
 
@@ -46,10 +52,15 @@ class StopSignals:
         """``"SIGINT"`` or ``"SIGTERM"`` once stopped."""
         return None if self.signum is None else signal.Signals(self.signum).name
 
+    @property
+    def exit_status(self) -> int | None:
+        """130 / 143 once stopped by SIGINT / SIGTERM, else None."""
+        return None if self.signum is None else exit_status(self.signum)
+
     def _handler(self, signum, frame) -> None:
         first = self.signum is None
         if first:
-            self.signum = signum
+            self.signum, self.at = signum, time.monotonic()
         if self.on_stop is not None:
             self.on_stop(signum)
         if self.armed and not self._raised:

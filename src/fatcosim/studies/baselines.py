@@ -492,20 +492,35 @@ def _load_base(directory: Path, case: str, law: str):
     return path, load_scenario(path)
 
 
-def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
-              seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
-              stream: TextIO | None = None) -> int:
-    """Run the study (``blocks``: names of :data:`STUDY` to run, default all) and write OUT/.
+def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", **options) -> int:
+    """Run the study and write OUT/; ``options`` are the keywords of `_study` (``blocks``: names of
+    :data:`STUDY` to run, default all; ``seeds``, ``jobs``, ``scheduler``, ``stream``).
 
     Returns 0 when every run came back (diverged runs are results, not failures), 1 when some
-    run failed, the study was interrupted (what finished is written) or writing failed (a full
-    disk: one line, no summary.json), 2 for bad input or an ``out`` fatcosim may not replace
-    (it must be absent, empty or a baselines folder it wrote, every file listed in its marker).
+    run failed or was lost (``summary.json`` says ``"complete": false``) or writing failed (a full
+    disk: one line, no summary.json), 2 for bad input or an ``out`` fatcosim may not replace (it
+    must be absent, empty or a baselines folder it wrote, every file listed in its marker),
+    130 / 143 when stopped by SIGINT / SIGTERM (`fatcosim.engine.interrupt.StopSignals`, recorded
+    from the start: the runs in progress end ``interrupted``, what finished is written).
     """
+    from ..engine.interrupt import StopSignals
+
+    with StopSignals() as stop:
+        status = _checked_study(directory, out, stop=stop, **options)
+    return stop.exit_status or status
+
+
+def _checked_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
+                   seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
+                   stream: TextIO | None = None, stop=None) -> int:
+    """Check the study's input and folder, then run it (`_study`) under ``stop``
+    (`fatcosim.engine.interrupt.StopSignals`, entered by `run_study`)."""
+    from ..engine.interrupt import StopSignals
     from ..engine.tasks import RunSpec
     from ..scenario.schema import ScenarioError, load_scenario
 
     stream = stream or sys.stderr
+    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
     directory, out = Path(directory), Path(out)
     chosen = [b for b in STUDY if blocks is None or b.name in blocks]
     if blocks is not None:
@@ -538,29 +553,30 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
         # every file the study writes, listed before any is written (a listed file not written is fine)
         owned.claim("runs.csv", "baselines.md", "summary.json", "summary.json.tmp", "noise_sweep.png",
                     "noise_sweep_quantised.png", "b1_derivative.png", "delay_filter.png")
-        return _study(out, directory, chosen, specs, by_label, jobs, scheduler, stream)
+        return _study(out, directory, chosen, specs, by_label, jobs, scheduler, stream, stop)
     except OSError as exc:  # a full disk: one line, no summary.json (the folder never looks complete)
         (out / "summary.json.tmp").unlink(missing_ok=True)
         print(write_failure(str(out), exc, "no summary.json written"), file=stream)
         return 1
 
 
-def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler, stream) -> int:
-    """The runs and the files of :func:`run_study` (its folder's files already claimed)."""
-    from ..engine.tasks import Engine
+def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler, stream, stop) -> int:
+    """The runs and the files of :func:`run_study` (its folder's files already claimed), under
+    ``stop`` (`fatcosim.engine.interrupt.StopSignals`)."""
+    from ..engine.tasks import Engine, EngineError
 
     summary_path = out / "summary.json"
     rows: list[dict] = []
     t0 = time.perf_counter()
-    interrupted = False
     print(f"fatcosim baselines: {len(specs)} runs ({', '.join(b.name for b in chosen)}) -> {out}/",
           file=stream, flush=True)
-    with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler) as engine:
-        writer = csv.DictWriter(fh, FIELDS)
-        writer.writeheader()
-        done = 0
-        try:
-            for outcome in engine.run_many(specs):
+    try:
+        with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler) as engine:
+            stop.on_stop = engine.interrupt
+            writer = csv.DictWriter(fh, FIELDS)
+            writer.writeheader()
+            done = 0
+            for outcome in engine.run_many(specs, stop=stop):
                 p, s = by_label[outcome.label]
                 row = {"block": p.block, "case": p.case, "variant": p.variant, "law": p.law,
                        "setting": ",".join(f"{k}={v}" for k, v in p.setting), "replicate": p.replicate,
@@ -573,10 +589,17 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
                     el = time.perf_counter() - t0
                     print(f"[{done}/{len(specs)}] {el:.0f} s elapsed, ~{el / done * (len(specs) - done):.0f} s left",
                           file=stream, flush=True)
-        except KeyboardInterrupt:
-            interrupted = True
-            print(f"interrupted: writing what the {len(rows)} finished runs give", file=stream)
-        info = engine.info
+            info, lost = engine.info, engine.lost
+    except EngineError as exc:
+        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
+        return stop.exit_status or 2
+    interrupted = stop.signum is not None
+    n_lost = sum(r["status"] == "lost" for r in rows)
+    if lost or n_lost:
+        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {len(specs)} run(s) not finished "
+              "(status lost); the study is incomplete", file=stream)
+    if interrupted:
+        print(f"{stop.name}: writing what the {len(rows)} finished runs give", file=stream)
     aggs = aggregate(rows)
     figures = []
     names = {r["block"] for r in rows}
@@ -594,7 +617,8 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
           f"Contact latches fired on noise alone (true f_e <= 0 at the latch): {n_false} of {len(rows)} runs.", ""]
     md += [f"![{f}]({f})" for f in figures] + ["", tables_markdown(aggs)]
     (out / "baselines.md").write_text("\n".join(md) + "\n")
-    summary = {"complete": not interrupted and len(rows) == len(specs), "runs": len(rows), "planned": len(specs),
+    summary = {"complete": not interrupted and not n_lost and len(rows) == len(specs), "runs": len(rows),
+               "planned": len(specs), "lost": n_lost, "interrupted_by": stop.name,
                "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(directory),
                "blocks": [b.name for b in chosen], "figures": figures, "aggregates": aggs,
                "wall_s": time.perf_counter() - t0}
@@ -603,7 +627,7 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
     os.replace(tmp, summary_path)  # last: its "complete" flag says the folder is whole
     print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
           file=stream)
-    return 1 if (interrupted or n_failed) else 0
+    return stop.exit_status or (1 if n_failed else 0)
 
 
 # --------------------------------------------------------------------------- report section

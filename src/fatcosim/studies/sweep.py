@@ -17,9 +17,9 @@ on the engine (:mod:`fatcosim.engine.tasks`). Output, in ``DIR``:
   or ``--member-plots`` (also force.png, position.png).
 
 Each file is listed in ``DIR/.fatcosim-owner.json`` before it is written; a new sweep
-empties only a sweep folder fatcosim wrote (`fatcosim.engine.outdir.OwnedFolder`). A crash
-or Ctrl-C leaves ``sweep.partial.csv`` and no ``sweep.json``, a full disk no ``sweep.json``:
-never a folder that looks complete. See ``docs/tuning.md``.
+empties only a sweep folder fatcosim wrote (`fatcosim.engine.outdir.OwnedFolder`). A crash,
+SIGINT / SIGTERM or a lost scheduler leaves ``sweep.partial.csv`` and no ``sweep.json``, a full
+disk no ``sweep.json``: never a folder that looks complete. See ``docs/tuning.md``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from .space import SpaceError, count_values, parse_grid, parse_range, unit_sampl
 
 __all__ = ["SweepError", "MAX_POINTS", "count_points", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
 
 class SweepError(ValueError):
@@ -328,13 +328,30 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
     return fig
 
 
-def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
-              withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (), samples: int | None = None,
-              seed: int = 0, method: str = "lhs", sets: Sequence[str] = (), jobs: int | None = None,
-              scheduler: str | None = None, keep_traces: bool = False, member_plots: bool = False,
-              fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
-              max_points: int | None = None) -> int:
-    """Run a sweep and write its folder (see the module docstring); more than ``max_points``
+def run_sweep(files: Sequence[str | Path], out: str | Path, **options) -> int:
+    """Run a sweep and write its folder (see the module docstring); ``options`` are the
+    keywords of `_checked_sweep` (``grids``, ``withs``, ``randoms``, ``samples``, ...).
+
+    SIGINT and SIGTERM are recorded from the start, never fatal
+    (`fatcosim.engine.interrupt.StopSignals`): the runs in progress end ``interrupted`` with
+    their samples, no further run starts, what finished is written, and the exit status is
+    130 / 143 however late the signal came.
+    """
+    from ..engine.interrupt import StopSignals
+
+    with StopSignals() as stop:
+        status = _checked_sweep(files, out, stop=stop, **options)
+    return stop.exit_status or status
+
+
+def _checked_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
+                   withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (),
+                   samples: int | None = None, seed: int = 0, method: str = "lhs", sets: Sequence[str] = (),
+                   jobs: int | None = None, scheduler: str | None = None, keep_traces: bool = False,
+                   member_plots: bool = False, fmu: str | Path | None = None, command: str = "",
+                   stream: TextIO | None = None, max_points: int | None = None, stop=None) -> int:
+    """Check everything, then run the sweep (`_sweep`) under ``stop``
+    (`fatcosim.engine.interrupt.StopSignals`, entered by `run_sweep`); more than ``max_points``
     points (counted before any is built) is bad input.
 
     Returns
@@ -342,11 +359,16 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     int
         0 every member ran to the end; 1 some member diverged or failed (all rows are
         written); 2 bad input (nothing run); 3 the plant FMU could not be built;
-        130 interrupted (``sweep.partial.csv`` holds the rows done). ``out`` must be absent,
-        empty or a sweep folder fatcosim wrote (every file listed in its marker), else 2.
-        Writing that fails (a full disk) is one line and 1, with no sweep.json.
+        130 / 143 stopped by SIGINT / SIGTERM (``sweep.partial.csv`` holds the rows done, the
+        runs in progress ``interrupted``); 1 also when the engine lost runs (status ``lost``:
+        ``sweep.partial.csv``, no ``sweep.json``). ``out`` must be absent, empty or a sweep
+        folder fatcosim wrote (every file listed in its marker), else 2. Writing that fails (a
+        full disk) is one line and 1, with no sweep.json.
     """
+    from ..engine.interrupt import StopSignals
+
     stream = stream or sys.stderr
+    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
     t0 = time.perf_counter()
     try:
         if not files:
@@ -384,17 +406,18 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
         return EXIT_INPUT
     try:
         return _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
-                      scheduler, keep_traces, member_plots, command, stream, t0)
+                      scheduler, keep_traces, member_plots, command, stream, t0, stop)
     except OSError as exc:  # a full disk: one line, and no sweep.json (the folder never looks complete)
         print(write_failure(str(out), exc, "no sweep.json written"), file=stream)
         return EXIT_FAILED
 
 
 def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
-           scheduler, keep_traces, member_plots, command, stream, t0) -> int:
+           scheduler, keep_traces, member_plots, command, stream, t0, stop) -> int:
     """The runs and the files of :func:`run_sweep`, into the folder ``owned`` (an
-    `fatcosim.engine.outdir.OwnedFolder`: each file is listed in its marker before it is written)."""
-    from ..engine.tasks import Engine
+    `fatcosim.engine.outdir.OwnedFolder`: each file is listed in its marker before it is written),
+    under ``stop`` (`fatcosim.engine.interrupt.StopSignals`)."""
+    from ..engine.tasks import Engine, EngineError
 
     out = owned.folder
     scen_names = list(dict.fromkeys(s.scenario.name for s in specs))
@@ -405,7 +428,6 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
           file=stream, flush=True)
     rows: list[dict] = []
     metric_names: list[str] = []
-    interrupted = False
     last = [0.0]
 
     def progress(done, n):
@@ -416,10 +438,12 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
             print(f"[{done}/{n}] {el:.1f} s, {done / el:.1f} runs/s", file=stream, flush=True)
 
     engine_info: dict = {}
+    lost = None
     try:
         with Engine(jobs=jobs, scheduler=scheduler) as engine:
+            stop.on_stop = engine.interrupt
             engine_info = dict(engine.info)
-            for o in engine.run_many(specs, progress):
+            for o in engine.run_many(specs, progress, stop=stop):
                 i, spec = by_label[o.label]
                 point_index = int(o.label.split("/", 1)[0])
                 m = scalar_metrics(o.metrics)
@@ -430,8 +454,15 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
                              "status": o.status, **m, "_order": i})
                 if (keep_traces or member_plots) and o.columns is not None:
                     _save_member(o, spec, owned, f"runs/{point_index}", member_plots)
-    except KeyboardInterrupt:
-        interrupted = True
+            lost = engine.lost
+    except EngineError as exc:
+        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
+        return stop.exit_status or EXIT_INPUT
+    interrupted = stop.signum is not None
+    n_lost = sum(1 for r in rows if r["status"] == "lost")
+    if lost or n_lost:
+        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {total} run(s) not finished (status lost)",
+              file=stream)
     rows.sort(key=lambda r: r["_order"])
     header = ["point", *keys, "scenario", "status", *metric_names]
 
@@ -441,11 +472,11 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
               for v in (r["point"][k] for k in keys)]
         return [r["index"], *pv, r["scenario"], r["status"], *metric_row(r, metric_names)]
 
-    if interrupted:
+    if interrupted or n_lost:
         _write_csv(owned.path("sweep.partial.csv", ".tmp"), header, [cells(r) for r in rows])
-        print(f"interrupted: {len(rows)} of {total} run(s) in {out / 'sweep.partial.csv'}; no sweep.json written",
-              file=stream)
-        return EXIT_INTERRUPTED
+        print(f"{stop.name + ': ' if interrupted else ''}{len(rows) - n_lost} of {total} run(s) finished, in "
+              f"{out / 'sweep.partial.csv'}; no sweep.json written", file=stream)
+        return stop.exit_status or EXIT_FAILED
     _write_csv(owned.path("sweep.csv", ".tmp"), header, [cells(r) for r in rows])
     figures = []
     try:
