@@ -37,3 +37,21 @@ def test_short_runs_are_grouped_into_tasks_and_all_come_back(plant_fmu):
         out = {o.label: o for o in engine.run_many(specs, batch=4)}
     assert sorted(out) == sorted(s.key for s in specs)
     assert all(o.status == "complete" and o.metrics["steps"] == 50 for o in out.values())
+
+
+def test_the_dask_start_is_shown():
+    """Issue 23: the Dask start-up was silent (seconds with nothing on the screen)."""
+    import io
+    import re
+    from fatcosim.engine.tasks import Engine
+
+    buf = io.StringIO()
+    with Engine(jobs=1, scheduler=None, stream=buf):
+        pass
+    lines = buf.getvalue().splitlines()
+    assert lines[0] == "starting a local Dask cluster of 1 worker process(es) ..."
+    assert re.fullmatch(r"\.\.\. Dask up in \d+\.\d s", lines[1])
+    quiet = io.StringIO()
+    with Engine(scheduler="inline", stream=None):
+        pass
+    assert quiet.getvalue() == ""

@@ -267,6 +267,9 @@ class Engine:
         Address of an existing Dask scheduler (``tcp://host:8786``, as printed by
         ``dask scheduler``); default ``$FATCOSIM_SCHEDULER``, else a local cluster.
         ``"inline"``: no Dask, the runs one after the other in a child process of this one.
+    stream : text stream, optional
+        Where the start is shown (``starting a local Dask cluster of 2 worker processes ...``,
+        then how long it took); None shows nothing.
 
     Use as a context manager::
 
@@ -280,8 +283,8 @@ class Engine:
         On entry, when the scheduler cannot be reached or the cluster not started.
     """
 
-    def __init__(self, jobs: int | None = None, scheduler: str | None = None) -> None:
-        self.jobs = jobs
+    def __init__(self, jobs: int | None = None, scheduler: str | None = None, stream=None) -> None:
+        self.jobs, self.stream = jobs, stream
         self.scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
         self.client = self.cluster = None
         self._pending: dict = {}
@@ -304,6 +307,9 @@ class Engine:
         import dask
         from distributed import Client, LocalCluster
 
+        t0 = time.perf_counter()
+        self._say(f"connecting to the Dask scheduler at {self.scheduler} ..." if self.scheduler else
+                  f"starting a local Dask cluster of {max(1, self.jobs or os.cpu_count() or 1)} worker process(es) ...")
         try:
             if self.scheduler:
                 # as for the local cluster (silence_logs): a lost scheduler is the runs' status
@@ -333,6 +339,11 @@ class Engine:
             self.close()
             where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "a local Dask cluster"
             raise EngineError(f"cannot use {where}: {' '.join(str(exc).split()) or type(exc).__name__}") from None
+        self._say(f"... Dask up in {time.perf_counter() - t0:.1f} s")
+
+    def _say(self, text: str) -> None:
+        if self.stream is not None:
+            print(text, file=self.stream, flush=True)
 
     def close(self) -> None:
         """Release the workers (a local cluster is shut down; its children go with it)."""

@@ -571,7 +571,7 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
     print(f"fatcosim baselines: {len(specs)} runs ({', '.join(b.name for b in chosen)}) -> {out}/",
           file=stream, flush=True)
     try:
-        with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler) as engine:
+        with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
             stop.on_stop = engine.interrupt
             writer = csv.DictWriter(fh, FIELDS)
             writer.writeheader()

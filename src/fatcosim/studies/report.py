@@ -885,7 +885,7 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
     file_of = {s.name: str(f) for f, s in zip(files, scenarios)}
     results: dict[str, dict] = {}
     try:
-        engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler)
+        engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler, stream=stream)
         stop.on_stop = engine.interrupt
         engine.start()  # a signal meanwhile is recorded (and answered just below)
     except EngineError as exc:

@@ -440,7 +440,7 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
     engine_info: dict = {}
     lost = None
     try:
-        with Engine(jobs=jobs, scheduler=scheduler) as engine:
+        with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
             stop.on_stop = engine.interrupt
             engine_info = dict(engine.info)
             for o in engine.run_many(specs, progress, stop=stop):

@@ -538,7 +538,7 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
 
     engine_info: dict = {}
     try:
-        with Engine(jobs=jobs, scheduler=scheduler) as engine:
+        with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
             stop.on_stop = engine.interrupt
             engine_info = dict(engine.info)
             if state is None:
