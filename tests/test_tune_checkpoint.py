@@ -13,6 +13,7 @@ import math
 import os
 import pickle
 import shutil
+import signal
 from pathlib import Path
 
 import pytest
@@ -42,11 +43,11 @@ def interrupted(tmp_path_factory, plant_fmu):
     real = Engine.run_many
     calls = {"n": 0}
 
-    def flaky(self, specs, progress=None):
+    def flaky(self, specs, progress=None, batch=None, stop=None):
         calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return real(self, specs, progress)
+        if calls["n"] == 3:  # the baseline, generation 1, then Ctrl-C as generation 2 starts
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(self, specs, progress, batch, stop)
 
     mp = pytest.MonkeyPatch()
     mp.setattr(Engine, "run_many", flaky)
