@@ -88,21 +88,22 @@ def parse_range(text: str, arg: str = "--param") -> Range:
     return Range(key, lo, hi, log)
 
 
-def split_values(spec: str) -> list[str]:
-    """Split ``"1,2,[3, 4]"`` at the commas outside brackets."""
-    out, depth, cur = [], 0, []
-    for ch in spec:
+def _top_commas(spec: str):
+    """The positions of the commas of ``spec`` outside brackets (``[...]``, ``{...}``)."""
+    depth = 0
+    for i, ch in enumerate(spec):
         if ch in "[{":
             depth += 1
         elif ch in "]}":
             depth -= 1
-        if ch == "," and depth == 0:
-            out.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    out.append("".join(cur))
-    return [v.strip() for v in out]
+        elif ch == "," and depth == 0:
+            yield i
+
+
+def split_values(spec: str) -> list[str]:
+    """Split ``"1,2,[3, 4]"`` at the commas outside brackets."""
+    cuts = [-1, *_top_commas(spec), len(spec)]
+    return [spec[a + 1:b].strip() for a, b in zip(cuts, cuts[1:])]
 
 
 def count_values(text: str) -> int:
@@ -111,15 +112,7 @@ def count_values(text: str) -> int:
     spec = text.partition("=")[2] if "=" in text else text
     if "[" not in spec and "{" not in spec:
         return spec.count(",") + 1
-    n, depth = 1, 0
-    for ch in spec:
-        if ch in "[{":
-            depth += 1
-        elif ch in "]}":
-            depth -= 1
-        elif ch == "," and depth == 0:
-            n += 1
-    return n
+    return 1 + sum(1 for _ in _top_commas(spec))
 
 
 def parse_grid(text: str, arg: str = "--grid") -> tuple[str, list[Any]]:
