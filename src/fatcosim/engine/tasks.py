@@ -268,8 +268,8 @@ class Engine:
         ``dask scheduler``); default ``$FATCOSIM_SCHEDULER``, else a local cluster.
         ``"inline"``: no Dask, the runs one after the other in a child process of this one.
     stream : text stream, optional
-        Where the start is shown (``starting a local Dask cluster of 2 worker processes ...``,
-        then how long it took); None shows nothing.
+        Where the start of a local cluster is shown (``starting a local Dask cluster of 2 worker
+        process(es) ...``, then how long it took); None shows nothing.
 
     Use as a context manager::
 
@@ -308,8 +308,9 @@ class Engine:
         from distributed import Client, LocalCluster
 
         t0 = time.perf_counter()
-        self._say(f"connecting to the Dask scheduler at {self.scheduler} ..." if self.scheduler else
-                  f"starting a local Dask cluster of {max(1, self.jobs or os.cpu_count() or 1)} worker process(es) ...")
+        if not self.scheduler:  # (connecting to a running scheduler takes no time worth showing)
+            self._say(f"starting a local Dask cluster of {max(1, self.jobs or os.cpu_count() or 1)} "
+                      "worker process(es) ...")
         try:
             if self.scheduler:
                 # as for the local cluster (silence_logs): a lost scheduler is the runs' status
@@ -339,7 +340,8 @@ class Engine:
             self.close()
             where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "a local Dask cluster"
             raise EngineError(f"cannot use {where}: {' '.join(str(exc).split()) or type(exc).__name__}") from None
-        self._say(f"... Dask up in {time.perf_counter() - t0:.1f} s")
+        if not self.scheduler:
+            self._say(f"... Dask up in {time.perf_counter() - t0:.1f} s")
 
     def _say(self, text: str) -> None:
         if self.stream is not None:
