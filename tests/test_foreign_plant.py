@@ -269,7 +269,8 @@ def test_report_verdict_carries_the_warning(py_plants, tmp_path):
         'f_e = {name = "tip_force", factor = -1.0}', 'f_e = "tip_force"').replace(
         "stop_time = 0.6", "stop_time = 0.2")
     (tmp_path / "s.toml").write_text(text)
-    assert generate_report([tmp_path / "s.toml"], tmp_path / "rep", 1, stream=io.StringIO()) == 0
+    # the wrong sign never touches the wall: not stable (implausible: no contact), exit 1 (issue 23)
+    assert generate_report([tmp_path / "s.toml"], tmp_path / "rep", 1, stream=io.StringIO()) == 1
     report = (tmp_path / "rep" / "report.md").read_text()
     row = next(line for line in report.splitlines() if line.startswith("| `4.1_ke40k_pythonfmu`"))
     assert "WARNING: f_e was negative in" in row and "factor = -1}" in row
