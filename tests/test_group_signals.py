@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pytest
 
@@ -186,6 +187,40 @@ def test_report_group_signal(tmp_path, fault_fmus, sig, code, target):
     assert not (out / "runs" / not_started).exists()
     assert f"**Interrupted** by {name}" in (out / "report.md").read_text()
     _wait_for(lambda: not [k for k in kids if _alive(k)], 15, "the plant children to be gone")
+
+
+def test_report_exits_quickly_after_long_runs(tmp_path, plant_fmu):
+    """SIGINT to the group after two long runs (hundreds of thousands of samples each, run to
+    3000 s): the command exits within EXIT_S s (it took 34 s for two runs of ~1.4 million
+    samples, and grows with the run). The runs come back interrupted with every k-th recorded
+    sample (at most ``STOPPED_ROWS``, and the last), and metrics.json says k."""
+    from fatcosim.engine.tasks import STOPPED_ROWS
+    a = _slow_scenario(tmp_path, plant_fmu, "long_a", stop_time=3000)
+    b = _slow_scenario(tmp_path, plant_fmu, "long_b", base=S40K.with_name("4.1_ke10k.toml"), stop_time=3000)
+    out = tmp_path / "rep"
+    p = _start("report", a, b, "--out", out, "--jobs", "2")
+    _wait_for(lambda: _busy_children(p.pid, 2, age=8.0), what="two long runs in progress")
+    t = _signal(p, signal.SIGINT, "group")
+    err, took = _finish(p, t)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err
+    assert took < EXIT_S, (took, err)
+    sc = json.loads((out / "summary.json").read_text())["scenarios"]
+    assert set(sc) == {"long_a", "long_b"}
+    for name, entry in sc.items():
+        m = entry["metrics"]
+        assert m["status"] == "interrupted", m
+        thinned = m["thinned"]
+        cols = read_csv(out / "runs" / name / "result.csv")
+        n = len(cols["time"])
+        # more recorded than an interrupted run brings back (8 s of loop: > 10x that on this machine)
+        assert thinned["rows_recorded"] == m["steps"] + 1 > STOPPED_ROWS
+        assert thinned["every"] == -(-thinned["rows_recorded"] // STOPPED_ROWS)
+        assert n == thinned["rows_kept"] <= STOPPED_ROWS + 1
+        step = thinned["every"] * m["step"]
+        np.testing.assert_allclose(np.diff(cols["time"][:-1]), step, rtol=1e-9)
+        assert cols["time"][-1] == pytest.approx(m["t_reached"], abs=1e-9)
+        assert json.loads((out / "runs" / name / "metrics.json").read_text())["thinned"] == thinned
 
 
 def test_report_signal_while_the_figures_are_written(tmp_path, plant_fmu):

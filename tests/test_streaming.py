@@ -9,7 +9,7 @@ import pytest
 
 from fatcosim.engine import master
 from fatcosim.engine.derived import DERIVED, MEASURED, derive, profile_values
-from fatcosim.engine.results import COLUMNS, compute_metrics, read_csv, write_csv
+from fatcosim.engine.results import COLUMNS, compute_metrics, read_csv, thin_columns, write_csv
 from fatcosim.engine.stream import MetricsAccumulator, Recorder
 from fatcosim.scenario.profiles import Chirp, Profile, Quintic, Sine
 from fatcosim.scenario.schema import MAX_STEPS, ScenarioError, load_scenario
@@ -111,6 +111,34 @@ def test_recorder_keeps_what_write_csv_keeps(plant_fmu, tmp_path, every):
     kept = rec.columns()
     assert rec.n_samples == 601 and len(kept["time"]) == rec.n_kept == len(read_csv(tmp_path / "ref.csv")["time"])
     assert kept["time"][-1] == pytest.approx(0.6)
+
+
+@pytest.mark.parametrize("max_rows", [1, 2, 50, 59, 60, 61, 600, 601, 10_000])
+@pytest.mark.parametrize("chunk", [1, 7, 50, 601])
+def test_recorder_thinned_columns_equal_thin_columns_of_all(plant_fmu, max_rows, chunk):
+    """An interrupted run's columns come back thinned straight from the kept chunks (issue 19:
+    the command exits within seconds after long runs); they are exactly what
+    `thin_columns` takes of all the kept rows, whatever the chunking."""
+    s = load_scenario(PAPER / "4.1_ke40k.toml")
+    chunks = []
+    master.run_stream(s, chunks.append, fmu=plant_fmu, chunk=chunk)
+    rec = Recorder(s, keep=True)
+    for c in chunks:
+        rec.add(c)
+    rec.finish()
+    full = rec.columns()
+    got = rec.columns(max_rows)
+    want = thin_columns(full, max_rows)
+    k = rec.thin_every(max_rows)
+    assert k == (1 if max_rows >= 601 else -(-601 // max_rows))
+    assert list(got) == list(want) == list(COLUMNS)
+    for name in COLUMNS:
+        np.testing.assert_array_equal(got[name], want[name])  # the same rows, bit for bit
+        assert got[name].flags.c_contiguous
+    n = len(got["time"])
+    assert n <= max_rows + 1 and got["time"][-1] == full["time"][-1]
+    if n > 2:  # a regular grid of every k-th sample, then the last
+        np.testing.assert_allclose(np.diff(got["time"][:-1]), k * s.run.step, rtol=1e-9)
 
 
 @pytest.mark.parametrize("override, match", [

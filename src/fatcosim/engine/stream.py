@@ -237,7 +237,32 @@ class Recorder:
             self._emit(self._last)
             self._last = None
 
-    def columns(self) -> dict[str, np.ndarray]:
-        """The kept samples by column (:data:`~fatcosim.engine.results.COLUMNS`)."""
-        table = (np.concatenate(self._kept) if self._kept else np.zeros((0, len(COLUMNS))))
-        return {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
+    def columns(self, max_rows: int | None = None) -> dict[str, np.ndarray]:
+        """The kept samples by column (:data:`~fatcosim.engine.results.COLUMNS`).
+
+        ``max_rows``: at most about that many rows, every k-th kept row and the last (the rule
+        of `fatcosim.engine.results.thin_columns`, k = :meth:`thin_every`), taken from the
+        kept chunks without putting all of them together first (an interrupted report's long
+        runs come back in a second, not in minutes).
+        """
+        k = self.thin_every(max_rows)
+        if k == 1:
+            table = np.concatenate(self._kept) if self._kept else np.zeros((0, len(COLUMNS)))
+        else:
+            parts, n0 = [], 0
+            for chunk in self._kept:
+                parts.append(chunk[(-n0) % k::k])
+                n0 += len(chunk)
+            if (self.n_kept - 1) % k:  # the last row, when the stride skipped it
+                parts.append(self._kept[-1][-1:])
+            table = np.concatenate(parts)
+        # one transposing copy, then each column a contiguous row of it (28 strided copies
+        # of a long table cost several times more)
+        by_column = np.ascontiguousarray(table.T)
+        return {c: by_column[i] for i, c in enumerate(COLUMNS)}
+
+    def thin_every(self, max_rows: int | None = None) -> int:
+        """The stride :meth:`columns` uses for ``max_rows`` (1: every kept row)."""
+        if max_rows is None or self.n_kept <= max_rows:
+            return 1
+        return -(-self.n_kept // max(1, int(max_rows)))

@@ -80,7 +80,8 @@ class RunOutcome:
     metrics : dict
         As in ``metrics.json`` (with ``status`` and ``reason``).
     columns : dict of str to ndarray, or None
-        The recorded samples, when the spec asked for them.
+        The recorded samples, when the spec asked for them (an ``interrupted`` run's thinned
+        to at most :data:`STOPPED_ROWS` rows; ``metrics["thinned"]`` then says how).
     log : list of str
         The plant's log messages.
     """
@@ -112,6 +113,12 @@ def _failed_outcome(spec: RunSpec, reason: str, status: str = "failed", wall: fl
     return RunOutcome(spec.key, status, metrics, None, [])
 
 
+#: Rows an interrupted run's outcome brings back, at most (every k-th recorded row and the last;
+#: ``metrics["thinned"]`` says k): after a signal the command exits within seconds, however long
+#: the runs were (docs/execution.md).
+STOPPED_ROWS = 50_000
+
+
 def _spec_fmu(spec: RunSpec) -> Path:
     """The spec's plant FMU on this machine (the default one is built here if needed)."""
     from .master import resolve_fmu
@@ -126,7 +133,16 @@ def _run_in(runner, spec: RunSpec, fmu: str | Path, shown_fmu: str | None = None
     status, metrics, log = run_isolated(runner, spec.scenario, fmu, rec)
     if shown_fmu is not None:
         metrics["fmu"] = shown_fmu
-    return RunOutcome(spec.key, status, metrics, rec.columns() if spec.keep_samples else None, log)
+    columns = None
+    if spec.keep_samples:
+        # a run cut short by a signal comes back thinned: the command must exit within
+        # seconds, and the samples of long runs take far longer to move and write in full
+        limit = STOPPED_ROWS if status == "interrupted" else None
+        every = rec.thin_every(limit)
+        columns = rec.columns(limit)
+        if every > 1:
+            metrics["thinned"] = {"every": every, "rows_recorded": rec.n_kept, "rows_kept": len(columns["time"])}
+    return RunOutcome(spec.key, status, metrics, columns, log)
 
 
 _LOCAL = threading.local()
@@ -561,6 +577,8 @@ class Engine:
                 pass
             if fut.done():
                 outcomes += self._outcomes(group, fut)
-            else:
+            else:  # recorded, never silently dropped
                 fut.cancel()
+                why = f"its task was in progress at the signal and did not come back within {grace:g} s"
+                outcomes += [self._lost_outcome(spec, why) for spec in group]
         return outcomes

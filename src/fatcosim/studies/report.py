@@ -905,7 +905,9 @@ def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, de
 
     def record(outcome) -> None:
         s = by_name[outcome.label]
-        r = _write_run(runs_root, s, outcome, _max_rows(stop), plots=_may_draw(stop))
+        # after a signal the run folders get no figures of their own (under load one run's
+        # pair took 17 s; the report's figures below keep their window)
+        r = _write_run(runs_root, s, outcome, _max_rows(stop), plots=stop.signum is None)
         r["file"] = file_of[s.name]
         outcome.columns = None  # written: free the samples
         results[s.name] = r
@@ -997,6 +999,9 @@ def _progress_line(r: dict) -> str:
     m = r["metrics"]
     wall = r.get("wall_total_s")
     wall_text = f", wall {wall:.2f} s" if wall is not None else ""
+    thinned = m.get("thinned")
+    if thinned:  # an interrupted run's samples came back thinned (engine.tasks.STOPPED_ROWS)
+        wall_text += f"; result.csv keeps 1 row in {thinned['every']} of the {thinned['rows_recorded']:,} recorded"
     if not m.get("stable"):
         return f"{r['name']}: {verdict(m)}{wall_text}"
     exp = m.get("expected_max_abs_ef")
