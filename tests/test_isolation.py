@@ -151,6 +151,24 @@ def test_second_writer_on_the_same_out_is_refused(tmp_path, capsys):
     assert "another fatcosim" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", [
+    ["sweep", str(S40K), "--grid", "controller.k_f=1,2"],
+    ["tune", str(S40K), "--param", "controller.k_f=0.5:2", "--param", "controller.adaptation.Q1=0.5:500:log", "--budget", "4"],
+    ["baselines", "--only", "delay"],
+])
+def test_second_writer_of_a_study_folder_is_refused(tmp_path, capsys, command):
+    """sweep, tune and baselines take the same lock as a report (``.NAME.lock`` beside the
+    folder): while another fatcosim holds it, nothing runs, the folder is untouched, exit 2."""
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "mine.txt").write_text("a user's file\n")
+    with OutputLock(tmp_path / ".study.lock", str(out)):
+        assert main([*command, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another fatcosim (pid " in err[-1] and str(out) in err[-1], err
+    assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
+
+
 def test_duplicate_names_refused_before_anything_runs(tmp_path, capsys):
     copy = tmp_path / "copy.toml"
     copy.write_text(S40K.read_text())

@@ -27,7 +27,7 @@ import stat
 import uuid
 from pathlib import Path, PurePosixPath
 
-__all__ = ["OutputError", "OutputLock", "StagedDir", "OwnedFolder", "check_output_root", "check_replaceable",
+__all__ = ["OutputError", "OutputLock", "StagedDir", "OwnedFolder", "check_output_root", "check_replaceable", "run_locked",
            "clear_owned", "read_marker", "write_marker", "write_failure", "remove_stale", "PART", "MARKER", "KINDS"]
 
 #: Marker in the temporary names of folders being written.
@@ -400,3 +400,27 @@ class StagedDir:
         if not self.done:
             shutil.rmtree(self.path, ignore_errors=True)
             self.done = True
+
+
+def run_locked(out: str | Path, stream, body) -> int:
+    """``body()``'s exit status, run while this process holds the lock of the study folder
+    ``out`` (``.NAME.lock`` beside it, as a report's): a second sweep, tune or baselines
+    into the same folder is refused with one line on ``stream`` (default stderr) and 2,
+    before anything is checked or run. The lock goes when ``body`` returns or raises (or with
+    the process, also on ``kill -9``); the lock file stays."""
+    import sys
+
+    out = Path(out)
+    try:
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{out.parent}: cannot make the folder: {exc.strerror or exc}") from None
+        lock = OutputLock(out.parent / f".{out.name}.lock", str(out)).__enter__()
+    except OutputError as exc:
+        print(f"error: {exc}", file=stream or sys.stderr)
+        return 2
+    try:
+        return body()
+    finally:
+        lock.__exit__(None, None, None)

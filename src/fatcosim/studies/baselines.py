@@ -504,9 +504,11 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     from the start: the runs in progress end ``interrupted``, what finished is written).
     """
     from ..engine.interrupt import StopSignals
+    from ..engine.outdir import run_locked
 
     with StopSignals() as stop:
-        status = _checked_study(directory, out, stop=stop, **options)
+        status = run_locked(out, options.get("stream"),
+                            lambda: _checked_study(directory, out, stop=stop, **options))
     return stop.exit_status or status
 
 

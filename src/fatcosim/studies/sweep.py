@@ -338,9 +338,11 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, **options) -> int:
     130 / 143 however late the signal came.
     """
     from ..engine.interrupt import StopSignals
+    from ..engine.outdir import run_locked
 
     with StopSignals() as stop:
-        status = _checked_sweep(files, out, stop=stop, **options)
+        status = run_locked(out, options.get("stream"),
+                            lambda: _checked_sweep(files, out, stop=stop, **options))
     return stop.exit_status or status
 
 

@@ -404,9 +404,11 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", **optio
     ``--resume``), and the exit status is 130 / 143.
     """
     from ..engine.interrupt import StopSignals
+    from ..engine.outdir import run_locked
 
-    with StopSignals() as stop:
-        status = _tune(files, out, stop=stop, **options)
+    with StopSignals() as stop:  # a resumed tune writes into its --resume folder
+        status = run_locked(options.get("resume") or out, options.get("stream"),
+                            lambda: _tune(files, out, stop=stop, **options))
     return stop.exit_status or status
 
 
