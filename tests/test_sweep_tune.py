@@ -248,7 +248,8 @@ TUNE_PARAMS = ["controller.k_f=10:300:log", "controller.adaptation.Q1=1:300:log"
 
 
 def _tune(out, plant_fmu, engine_kwargs, **kw):
-    args = dict(params=TUNE_PARAMS, budget=12, popsize=4, seed=3, sets=[SHORT], fmu=plant_fmu)
+    # hold=0: the scored window only (the objective before the hold; tests/test_tune_hold.py tests the hold)
+    args = dict(params=TUNE_PARAMS, budget=12, popsize=4, seed=3, sets=[SHORT], fmu=plant_fmu, hold=0)
     args.update(kw)
     return run_tune([KE10], out, **args, **engine_kwargs)
 

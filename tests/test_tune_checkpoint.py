@@ -26,7 +26,8 @@ from fatcosim.studies.tune import run_tune
 ROOT = Path(__file__).resolve().parents[1]
 KE10 = ROOT / "scenarios" / "paper" / "4.1_ke10k.toml"
 ARGS = dict(params=["controller.k_f=10:300:log", "controller.adaptation.Q1=1:300:log"], budget=12, popsize=4,
-            seed=3, sets=["run.stop_time=0.25"], jobs=1)
+            seed=3, sets=["run.stop_time=0.25"], jobs=1, hold=0)  # the window only: every member completes
+# (the resume of a tune with --hold and --perturb: tests/test_tune_hold.py)
 
 
 def _snapshot(folder: Path) -> dict:
@@ -92,7 +93,7 @@ def test_the_checkpoint_is_json_with_the_points_and_no_pickle(interrupted):
     out, scen = interrupted
     assert not (out / "checkpoint.pkl").exists()
     data = json.loads((out / "checkpoint.json").read_text())
-    assert data["version"] == 2 and data["generation"] == 1 and data["popsize"] == 4
+    assert data["version"] == 3 and data["generation"] == 1 and data["popsize"] == 4
     assert len(data["history"]) == 5 and data["history"][0]["point"] is None
     assert all(len(h["point"]) == 2 and all(0.0 <= u <= 1.0 for u in h["point"]) for h in data["history"][1:])
     assert list(data["inputs"]) == [str(scen)]
@@ -164,7 +165,7 @@ def test_a_moved_point_is_refused_by_the_replay(interrupted, tmp_path, capsys):
                                                  "needs 5"),
     ("budget", lambda d: d["config"].update(budget=40), "planned generation(s), but the budget gives 10"),
     ("settings", lambda d: d["config"].update(params="controller.k_f=1:2"), "malformed checkpoint: setting params"),
-    ("version", lambda d: d.update(version=1), "checkpoint version 1, expected 2"),
+    ("version", lambda d: d.update(version=1), "checkpoint version 1, expected 3"),
 ])
 def test_a_checkpoint_that_does_not_verify_is_refused(interrupted, tmp_path, capsys, what, change, expect):
     out = _copy(interrupted, tmp_path)

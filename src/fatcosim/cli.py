@@ -419,12 +419,16 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_tune(args) -> int:
-    from .studies.tune import run_tune
+    from .studies.tune import run_tune, run_verify
+    if args.verify is not None:
+        return run_verify(args.verify, hold=args.hold, perturb=args.perturb, jobs=args.jobs,
+                          scheduler=args.scheduler)
     sets = _param_sets(args)
     return run_tune(args.scenario, args.out, params=args.param or (), objective=args.objective,
                     ey_weight=args.ey_weight, budget=args.budget, seed=args.seed, popsize=args.popsize,
                     sigma0=args.sigma0, sets=sets, jobs=args.jobs, scheduler=args.scheduler,
-                    resume=args.resume, command=" ".join(["fatcosim"] + sys.argv[1:]))
+                    resume=args.resume, command=" ".join(["fatcosim"] + sys.argv[1:]), hold=args.hold,
+                    perturb=args.perturb)
 
 
 def _cmd_baselines(args) -> int:
@@ -759,6 +763,10 @@ def build_parser() -> argparse.ArgumentParser:
                                "--param controller.adaptation.Q1=0.5:500:log --budget 200 --seed 1 --out t1\n"
                                "  fatcosim tune scenarios/paper/4.2.*.toml --param 'controller.K[0]=1:20:log' "
                                "--objective mean_rms_ef --out t2\n"
+                               "  fatcosim tune scenarios/paper/4.2.1_case1.toml --param 'controller.K[0]=1:20:log' "
+                               "--param controller.k_f=10:300:log --hold 3 --perturb environment.k_e=x0.8,x1.2 "
+                               "--perturb sensor.delay_samples=1 --out t3\n"
+                               "  fatcosim tune --verify t3          # rerun t3/best.toml over the hold and perturbations\n"
                                "  fatcosim tune --resume t2          # after Ctrl-C or a crash\n"
                                "  fatcosim run scenarios/paper/4.1_ke10k.toml --params t1/best.toml\n\n"
                                "exit status: 0 done; 1 the best point still has a failed member, or writing failed "
@@ -782,6 +790,17 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--sigma0", type=float, default=0.25, metavar="S",
                     help="initial step size in the unit cube of the ranges, at most 0.5 (default 0.25)")
     tu.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    tu.add_argument("--hold", type=float, default=None, metavar="T",
+                    help="continue every run to t = T s with its own profiles and penalise growth of |e_f| and of "
+                         "the adaptive weights over the hold (default: 5 times the run, or at least 5 scored "
+                         "windows past it: 3 s for a 0.6 s file; 0: off, the scored window only)")
+    tu.add_argument("--perturb", action="append", default=None, metavar="KEY=V1,V2",
+                    help="also score every candidate with KEY at each value (TOML, or xF: F times the scenario's "
+                         "own value; a whole profile such as environment.k_e is scaled); the objective is the "
+                         "worst over scenarios x conditions; repeatable (one key at a time, not a product)")
+    tu.add_argument("--verify", type=Path, default=None, metavar="DIR",
+                    help="rerun DIR/best.toml over the hold horizon and the perturbations (the tune's own, or "
+                         "--hold/--perturb), write the table into DIR/tune.json and print it")
     _out_option(tu, "tune", "folder")
     tu.add_argument("--resume", type=Path, default=None, metavar="DIR",
                     help="carry on an interrupted tune from DIR/checkpoint.json (its scenarios, ranges and "

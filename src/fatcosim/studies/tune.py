@@ -14,6 +14,15 @@ Objective of one candidate (lower is better):
 - ``mean_rms_ef``: the mean of their RMS e_f;
 - plus ``ey_weight`` [N/mm] x the largest max |y - y_d| in mm, when given.
 
+With a hold (``hold``: ``--hold T``, by default at least 5 scored windows past the window, see
+`hold_horizon`; 0 turns it off) every run is continued to T with its own profiles, its max |e_f| and
+RMS e_f are over [t_eval, T], and its value is multiplied by its growth over the hold
+(`hold_metrics`: the max of |e_f| and of ||W|| over the hold's second half / its first half, each
+counted when > 1). Perturbations (``perturb``: ``--perturb KEY=V1,V2``, `parse_perturb`) add
+members: every scenario also at each value, one key at a time; the objective is over all members.
+At the end, `run_verify`'s table (best.toml over the horizon and the perturbations) goes into
+``tune.json`` and the closing lines.
+
 A member that does not complete (diverged, crashed, timed out, failed, or no
 contact in the window) makes the candidate score the penalty
 ``PENALTY * (1 + mean over the scenarios of the fraction of the run not reached)``,
@@ -47,26 +56,31 @@ import math
 import os
 import hashlib
 import json
+import re
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence, TextIO
+from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from .space import SpaceError, parse_range
+from .space import SpaceError, parse_grid, parse_range
 from .sweep import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK, SweepError
 
-__all__ = ["PENALTY", "OBJECTIVES", "TuneError", "score", "run_tune", "CHECKPOINT"]
+__all__ = ["PENALTY", "OBJECTIVES", "TuneError", "Perturbation", "parse_perturb", "hold_horizon", "hold_metrics",
+           "score", "run_tune", "run_verify", "CHECKPOINT"]
 
 #: The score of a candidate whose members all failed at t = 0 is 2 x this [N].
 PENALTY = 1000.0
 OBJECTIVES = ("worst_max_abs_ef", "mean_rms_ef")
 CHECKPOINT = "checkpoint.json"
 _OLD_CHECKPOINT = "checkpoint.pkl"  # fatcosim before checkpoint version 2: never loaded
-_VERSION = 2
+_VERSION = 3  # 3: the settings record hold and perturb
 _KEPT = ("status", "reason", "max_abs_ef", "rms_ef", "max_abs_ef_contact", "max_abs_ey", "t_fail",
          "steps", "planned_steps", "t_max_abs_ef")
+#: The default hold horizon is at least this many scored windows past the window's end.
+HOLD_WINDOWS = 5
 
 
 class TuneError(SweepError):
@@ -91,11 +105,173 @@ def score(members: Sequence[dict], objective: str = "worst_max_abs_ef", ey_weigh
             missing.append(1.0 - frac if m.get("status") != "complete" else 0.0)
     if missing:
         return PENALTY * (1.0 + sum(missing) / len(members))
-    vals = [m[metric] for m in members]
+    vals = [_held(m, m[metric]) for m in members]
     out = max(vals) if objective == "worst_max_abs_ef" else sum(vals) / len(vals)
     if ey_weight:
         out += ey_weight * 1e3 * max((m.get("max_abs_ey") or 0.0) for m in members)
     return float(out)
+
+
+def _held(m: dict, v: float) -> float:
+    """A member's metric times its growth factors over the hold (1 without a hold), at most PENALTY."""
+    g = max(1.0, m.get("growth_ef") or 1.0) * max(1.0, m.get("growth_w") or 1.0)
+    return min(PENALTY, v * g) if g > 1.0 else v
+
+
+# --------------------------------------------------------------------------- hold and perturbations
+
+
+def hold_horizon(run, hold: float | None) -> float | None:
+    """The end time [s] a scenario's runs are continued to (None: no hold).
+
+    Parameters
+    ----------
+    run : RunConfig
+        The scenario's ``[run]`` (start, stop, t_eval, step).
+    hold : float or None
+        ``None``: the default, ``start + max(5 (stop - start), (stop - start) + 5 (stop - t_eval))``
+        (at least 5 scored windows past the window; 3 s for the paper's 0.6 s runs); ``0``: no hold;
+        otherwise the end time itself, which must be past ``stop_time``.
+
+    Returns
+    -------
+    float or None
+        The end time on the run's grid ``start + n h``, or None for no hold.
+    """
+    t0, stop, h = run.start_time, run.stop_time, run.step
+    if hold is None:
+        end = t0 + max(HOLD_WINDOWS * (stop - t0), (stop - t0) + HOLD_WINDOWS * (stop - run.t_eval))
+    elif hold == 0:
+        return None
+    else:
+        end = float(hold)
+        if not math.isfinite(end) or end <= stop + 0.5 * h:
+            raise TuneError(f"--hold {hold!r}: the hold must end after the scored window (stop_time = {stop!r} s); "
+                            "0 turns it off")
+    n = math.ceil((end - t0) / h - 1e-9)
+    return float(t0 + n * h)
+
+
+def hold_metrics(columns: dict, t_eval: float, window_end: float, t_end: float) -> dict:
+    """Window and growth figures of one run continued past its scored window.
+
+    Parameters
+    ----------
+    columns : dict of str to ndarray
+        The run's samples (``time``, ``e_f``, ``w_norm``, ``contact``), up to ``t_end`` or its failure.
+    t_eval, window_end, t_end : float
+        The scored window is ``[t_eval, window_end]``; the hold ``(window_end, t_end]``.
+
+    Returns
+    -------
+    dict
+        ``max_abs_ef_window`` (max |e_f| in contact in the scored window, None without contact);
+        ``growth_ef`` and ``growth_w``: the max of |e_f| (in contact) and of ||W|| over the second half of
+        the hold divided by their max over its first half (1.0 when both are 0; None when the run did
+        not reach the hold's second half); ``hold_end``: ``t_end``.
+    """
+    t = np.asarray(columns["time"], dtype=float)
+    e = np.abs(np.asarray(columns["e_f"], dtype=float))
+    w = np.abs(np.asarray(columns["w_norm"], dtype=float))
+    contact = np.asarray(columns["contact"]) > 0.5
+    tol = 5e-10
+    win = contact & (t >= t_eval - tol) & (t <= window_end + tol) & np.isfinite(e)
+    out: dict = {"max_abs_ef_window": float(e[win].max()) if win.any() else None, "hold_end": float(t_end),
+                 "growth_ef": None, "growth_w": None}
+    mid = 0.5 * (window_end + t_end)
+    first = (t > window_end + tol) & (t <= mid + tol)
+    second = (t > mid + tol) & (t <= t_end + tol)
+    if not len(t) or t[-1] < t_end - tol or not second.any():
+        return out
+
+    def ratio(a, b):
+        a = float(np.max(a)) if a.size else 0.0
+        b = float(np.max(b)) if b.size else 0.0
+        if not (math.isfinite(a) and math.isfinite(b)):
+            return math.inf
+        return 1.0 if a == 0.0 else (a / b if b > 0.0 else math.inf)
+    out["growth_ef"] = ratio(e[second & contact], e[first & contact])
+    out["growth_w"] = ratio(w[second], w[first])
+    return out
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """One perturbed condition a candidate is also scored at.
+
+    ``value`` is a TOML value for ``key``, or None when ``factor`` scales the scenario's own value
+    (a number, or every term of a profile such as ``environment.k_e``).
+    """
+
+    key: str
+    value: Any = None
+    factor: float | None = None
+
+    @property
+    def label(self) -> str:
+        """``KEY=VALUE`` or ``KEY=xF``, as given to ``--perturb``."""
+        from ..scenario.overlay import toml_value
+        return f"{self.key}=x{self.factor!r}" if self.factor is not None else f"{self.key}={toml_value(self.value)}"
+
+    def set_for(self, scenario) -> str:
+        """The ``--set`` that applies this perturbation to ``scenario`` (a loaded Scenario)."""
+        from ..scenario.overlay import format_set, get_value
+        from ..scenario.schema import _toml_inline
+        if self.factor is None:
+            return format_set(self.key, self.value)
+        try:
+            v = get_value(scenario, self.key)
+        except KeyError:
+            raise TuneError(f"--perturb {self.label}: {scenario.name} has no key {self.key}") from None
+        if isinstance(v, dict) and v.get("kind") == "profile":
+            return f"{self.key}={_toml_inline(_scaled_profile(v, self.factor))}"
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise TuneError(f"--perturb {self.label}: {scenario.name}: {self.key} is {v!r}, not a number or "
+                            "a profile a factor can scale")
+        out = v * self.factor
+        return format_set(self.key, round(out) if isinstance(v, int) and float(out).is_integer() else float(out))
+
+
+def _scaled_profile(p: dict, f: float) -> dict:
+    """A profile dict (as `scenario_to_dict` writes it) with every term scaled by ``f``: p(t) -> f p(t)."""
+    out = dict(p)
+    out["table"] = [[t, f * v] for t, v in p["table"]]
+    out["offset"], out["amplitude"] = f * p["offset"], f * p["amplitude"]
+    if "sines" in p:
+        out["sines"] = [{**s, "amplitude": f * s["amplitude"]} for s in p["sines"]]
+    if "chirp" in p:
+        out["chirp"] = {**p["chirp"], "amplitude": f * p["chirp"]["amplitude"]}
+    return out
+
+
+_FACTOR = re.compile(r"x\s*([-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?)\Z")
+
+
+def parse_perturb(text: str) -> list[Perturbation]:
+    """``--perturb KEY=V1,V2,...`` -> one Perturbation per value.
+
+    The values are read as `fatcosim.studies.space.parse_grid` reads a ``--grid`` (TOML values),
+    and ``xF`` is a factor on the scenario's own value of KEY: ``environment.k_e=x0.8,x1.2`` (the
+    whole wall stiffness profile scaled), ``sensor.delay_samples=1``.
+    """
+    key, values = parse_grid(text, "--perturb")
+    out = []
+    for v in values:
+        if isinstance(v, str):
+            m = _FACTOR.match(v.strip())
+            if not m or not math.isfinite(float(m.group(1))):
+                raise TuneError(f"--perturb {text!r}: {v!r} is neither a TOML value nor a factor xF (e.g. x0.8)")
+            out.append(Perturbation(key, None, float(m.group(1))))
+        else:
+            out.append(Perturbation(key, v))
+    return out
+
+
+def _horizon_line(scen, horizons) -> str:
+    """One line: each scenario's scored window and hold horizon."""
+    parts = [f"{s.name}: window {s.run.t_eval:g}-{s.run.stop_time:g} s, "
+             + (f"hold to {h:g} s" if h is not None else "no hold") for s, h in zip(scen, horizons)]
+    return "; ".join(parts)
 
 
 # --------------------------------------------------------------------------- files
@@ -110,9 +286,11 @@ def _atomic_bytes(path: Path, data: bytes) -> None:
     tmp.replace(path)
 
 
-def _write_history(path: Path, keys: list[str], names: list[str], history: list[dict]) -> None:
+def _write_history(path: Path, keys: list[str], names: list[str], history: list[dict], hold: bool = False) -> None:
+    held = ("max_abs_ef_window", "growth_ef", "growth_w") if hold else ()
     header = ["evaluation", "batch", *keys, "objective", "status", *(f"{n}:max_abs_ef" for n in names),
-              *(f"{n}:rms_ef" for n in names), *(f"{n}:status" for n in names)]
+              *(f"{n}:rms_ef" for n in names), *(f"{n}:status" for n in names),
+              *(f"{n}:{k}" for k in held for n in names)]
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -124,7 +302,8 @@ def _write_history(path: Path, keys: list[str], names: list[str], history: list[
                 return "" if v is None else (repr(v) if isinstance(v, float) else v)
             w.writerow([h["evaluation"], h["batch"], *(repr(h["values"][k]) for k in keys), repr(h["objective"]),
                         h["status"], *(cell(mem[n].get("max_abs_ef")) for n in names),
-                        *(cell(mem[n].get("rms_ef")) for n in names), *(mem[n].get("status") for n in names)])
+                        *(cell(mem[n].get("rms_ef")) for n in names), *(mem[n].get("status") for n in names),
+                        *(cell(mem[n].get(k)) for k in held for n in names)])
     tmp.replace(path)
 
 
@@ -184,7 +363,7 @@ def _read_checkpoint(out: Path) -> dict:
     cfg = data["config"]
     types = {"files": list, "params": list, "objective": str, "ey_weight": (int, float), "budget": int,
              "seed": int, "popsize": (int, type(None)), "sigma0": (int, float), "sets": list,
-             "fmu": (str, type(None))}
+             "fmu": (str, type(None)), "hold": (int, float, type(None)), "perturb": list}
     if not isinstance(cfg, dict) or set(cfg) != set(types):
         raise TuneError(f"{path}: malformed checkpoint: the settings are not {', '.join(types)}")
     for k, t in types.items():
@@ -265,34 +444,79 @@ def _load(files, sets):
     return out
 
 
-def _evaluate(engine, files, names, base_sets, candidates, first_index, keep_samples=False, stop=None):
-    """Every candidate (dict key -> value) at every scenario; returns (members per candidate, columns).
+def _plan(scen, perturbs) -> list[tuple[int, str, "Perturbation | None"]]:
+    """The members of one evaluation: (scenario index, member name, perturbation or None), every
+    scenario as given first, then at each perturbation (``NAME@KEY=VALUE``); a perturbation that
+    leaves a scenario's value as it is (``sensor.delay_samples=0`` on a file without delay, ``x1``)
+    is not run twice."""
+    from ..scenario.overlay import get_value
+    plan = []
+    for i, s in enumerate(scen):
+        plan.append((i, s.name, None))
+        for p in perturbs:
+            p.set_for(s)  # a key the scenario lacks, or a factor on a non-number: TuneError now
+            if p.factor == 1.0:
+                continue
+            if p.factor is None:
+                try:
+                    if get_value(s, p.key) == p.value:
+                        continue
+                except KeyError:
+                    pass
+            plan.append((i, f"{s.name}@{p.label}", p))
+    return plan
+
+
+def _evaluate(engine, files, plan, horizons, base_sets, candidates, first_index, keep_samples=False, stop=None):
+    """Every candidate (dict key -> value) at every member of ``plan`` (`_plan`), each continued to
+    its scenario's hold horizon (``horizons[i]``, None: the file's stop_time); returns (members per
+    candidate, columns).
 
     Raises `_Halt` when ``stop`` (the command's StopSignals) was triggered or the engine lost runs:
     that batch is not told to CMA-ES (the checkpoint of the last whole batch stays)."""
     from ..engine.tasks import RunSpec
     from ..scenario.overlay import format_set
+    from ..scenario.schema import ScenarioError, load_scenario
 
-    specs, members, columns = [], [], {}
+    specs, members, columns, windows = [], [], {}, {}
     for j, values in enumerate(candidates):
         sets = list(base_sets) + [format_set(k, v) for k, v in values.items()]
+        loaded = _load(files, sets)
         mem = {}
-        for name, s in zip(names, _load(files, sets)):
-            if isinstance(s, Exception):  # a value the loader refuses: the member failed
-                mem[name] = {"status": "failed", "reason": str(s), "steps": 0, "planned_steps": 0}
-            else:
-                mem[s.name] = None
-                specs.append(RunSpec(s, f"{first_index + j}/{s.name}", keep_samples))
+        for i, name, p in plan:
+            s = loaded[i]
+            extra = []
+            try:
+                if isinstance(s, Exception):  # a value the loader refuses: the member failed
+                    raise s
+                if p is not None:
+                    extra.append(p.set_for(s))
+                if horizons[i] is not None:
+                    extra.append(f"run.stop_time={horizons[i]!r}")
+                run = load_scenario(files[i], sets + extra) if extra else s
+            except (ScenarioError, TuneError) as exc:
+                mem[name] = {"status": "failed", "reason": str(exc), "steps": 0, "planned_steps": 0}
+                continue
+            mem[name] = None
+            windows[(j, name)] = (s.run.t_eval, s.run.stop_time, horizons[i])
+            specs.append(RunSpec(run, f"{first_index + j}/{name}", keep_samples or horizons[i] is not None))
         members.append(mem)
     for o in engine.run_many(specs, stop=stop):
         if o.status == "lost":
             raise _Halt(engine.lost or "the engine lost runs")
         idx, name = o.label.split("/", 1)
+        j = int(idx) - first_index
         m = {k: o.metrics.get(k) for k in _KEPT}
         m["status"] = o.status
-        members[int(idx) - first_index][name] = m
+        t_eval, window_end, t_end = windows[(j, name)]
+        if t_end is not None:
+            if o.columns is not None:
+                m.update(hold_metrics(o.columns, t_eval, window_end, t_end))
+            else:
+                m.update(max_abs_ef_window=None, hold_end=t_end, growth_ef=None, growth_w=None)
+        members[j][name] = m
         if keep_samples and o.columns is not None:
-            columns[(int(idx) - first_index, name)] = o.columns
+            columns[(j, name)] = o.columns
     if stop is not None and stop.signum is not None:
         raise _Halt(stop.name)
     return members, columns
@@ -388,10 +612,11 @@ def before_after_figure(name: str, before: dict, after: dict, t_eval: float, mb:
 # --------------------------------------------------------------------------- driver
 
 
-def _config(files, params, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu) -> dict:
+def _config(files, params, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu, hold, perturb) -> dict:
     return {"files": [str(f) for f in files], "params": [r.text() for r in params], "objective": objective,
             "ey_weight": float(ey_weight), "budget": int(budget), "seed": int(seed),
-            "popsize": popsize, "sigma0": float(sigma0), "sets": list(sets), "fmu": str(fmu) if fmu else None}
+            "popsize": popsize, "sigma0": float(sigma0), "sets": list(sets), "fmu": str(fmu) if fmu else None,
+            "hold": None if hold is None else float(hold), "perturb": list(perturb)}
 
 
 def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", **options) -> int:
@@ -415,7 +640,7 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
           popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
           jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
           fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
-          stop=None) -> int:
+          hold: float | None = None, perturb: Sequence[str] | None = None, stop=None) -> int:
     """Tune, or carry on a tune (``resume=DIR``); `run_tune` does it under a ``stop``
     (`fatcosim.engine.interrupt.StopSignals`).
 
@@ -443,6 +668,14 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
             out = Path(resume)
             state = _read_checkpoint(out)
             cfg = state["config"]
+            if hold is not None and float(hold) != cfg["hold"]:
+                raise TuneError(f"{out / CHECKPOINT}: this tune was run with --hold "
+                                f"{'(default)' if cfg['hold'] is None else cfg['hold']}, not {hold}; a resume "
+                                "keeps the tune's settings")
+            if perturb and list(perturb) != cfg["perturb"]:
+                raise TuneError(f"{out / CHECKPOINT}: this tune was run with --perturb "
+                                f"{' '.join(cfg['perturb']) or '(none)'}, not {' '.join(perturb)}; a resume "
+                                "keeps the tune's settings")
             if state.get("done"):
                 print(f"{out}: this tune is already complete (tune.json); nothing to resume", file=stream)
                 return EXIT_OK
@@ -467,7 +700,10 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
                                 "--grid KEY=...` (or --random with --samples) maps it fully")
             if len(set(keys)) != len(keys):
                 raise TuneError("a key is given twice in --param")
-            cfg = _config(files, ranges, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu)
+            if hold is not None and (not math.isfinite(float(hold)) or float(hold) < 0):
+                raise TuneError(f"--hold must be 0 (off) or an end time in s, got {hold}")
+            cfg = _config(files, ranges, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu, hold,
+                          perturb or ())
         files = cfg["files"]
         ranges = [parse_range(p) for p in cfg["params"]]
         keys = [r.key for r in ranges]
@@ -479,6 +715,12 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
         names = [s.name for s in scen]
         if len(set(names)) != len(names):
             raise TuneError("two scenario files have the same name")
+        perturbs = [p for text in cfg["perturb"] for p in parse_perturb(text)]
+        plan = _plan(scen, perturbs)
+        member_names = [n for _, n, _ in plan]
+        if len(set(member_names)) != len(member_names):
+            raise TuneError("a --perturb value is given twice")
+        horizons = [hold_horizon(s.run, cfg["hold"]) for s in scen]
         x0_values = {}
         for r in ranges:
             try:
@@ -534,7 +776,7 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
 
     def save_checkpoint(st):
         _write_checkpoint(out / CHECKPOINT, st)
-        _write_history(out / "history.csv", keys, names, st["history"])
+        _write_history(out / "history.csv", keys, member_names, st["history"], any(h is not None for h in horizons))
 
     engine_info: dict = {}
     try:
@@ -543,11 +785,13 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
             engine_info = dict(engine.info)
             if state is None:
                 n_gen = max(1, cfg["budget"] // es.popsize)
-                print(f"fatcosim tune: {len(keys)} key(s), {len(files)} scenario(s), CMA-ES population "
+                print(f"fatcosim tune: {len(keys)} key(s), {len(files)} scenario(s) x {len(plan) // len(files)} "
+                      f"condition(s) ({len(plan)} members), CMA-ES population "
                       f"{es.popsize} x {n_gen} generation(s) = {es.popsize * n_gen} evaluation(s) "
-                      f"({es.popsize * n_gen * len(files)} runs) -> {out}/", file=stream, flush=True)
+                      f"({es.popsize * n_gen * len(plan)} runs) -> {out}/", file=stream, flush=True)
+                print("  " + _horizon_line(scen, horizons), file=stream, flush=True)
                 # evaluation 0, the "before": every file as given (its own values of the keys)
-                members, _ = _evaluate(engine, files, names, base_sets, [{}], 0, stop=stop)
+                members, _ = _evaluate(engine, files, plan, horizons, base_sets, [{}], 0, stop=stop)
                 history: list[dict] = []
                 h = _record(history, 0, 0, x0_values, members[0], obj, w)
                 print(f"[before] {obj} = {h['objective']:.4g} N ({h['status']})", file=stream, flush=True)
@@ -566,7 +810,7 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
                 X = es.ask()
                 cands = [{r.key: r.value(u) for r, u in zip(ranges, x)} for x in X]
                 first = len(history)
-                members, _ = _evaluate(engine, files, names, base_sets, cands, first, stop=stop)
+                members, _ = _evaluate(engine, files, plan, horizons, base_sets, cands, first, stop=stop)
                 vals = [_record(history, first + j, g, c, m, obj, w, x)["objective"]
                         for j, (c, m, x) in enumerate(zip(cands, members, X))]
                 es.tell(X, vals)
@@ -582,8 +826,14 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
                                  for k, v in dict(es.stop()).items()}
             # the final runs: before and after with their samples, for tune.json and the figures
             best = _best(history)
-            members, cols = _evaluate(engine, files, names, base_sets, [{}, best["values"]], 0, keep_samples=True,
+            members, cols = _evaluate(engine, files, plan, horizons, base_sets, [{}, best["values"]], 0, keep_samples=True,
                                       stop=stop)
+            if any(h is not None for h in horizons):
+                verify = (members[1], horizons)  # the final "after" runs are the verification
+            else:  # a tune without hold: the verification runs over the default horizon
+                vh = [hold_horizon(s.run, None) for s in scen]
+                vm, _ = _evaluate(engine, files, plan, vh, base_sets, [best["values"]], 0, stop=stop)
+                verify = (vm[0], vh)
     except _Halt as exc:
         head = f"{stop.name}: stopped" if stop.signum is not None else f"error: {exc}"
         print(f"{head}; the checkpoint of the last finished batch is in {out / CHECKPOINT}; carry on with: "
@@ -598,14 +848,16 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
               file=stream)
         return EXIT_FAILED
     try:
-        return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream)
+        return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream,
+                       plan, horizons, verify)
     except OSError as exc:
         print(write_failure(str(out), exc, f"no tune.json written; resume with: fatcosim tune --resume {out}"),
               file=stream)
         return EXIT_FAILED
 
 
-def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream) -> int:
+def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream,
+            plan, horizons, verify) -> int:
     from ..scenario.overlay import write_overlay
     from .plots import save
 
@@ -634,7 +886,9 @@ def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_i
         "best": {"value": best["objective"], "evaluation": best["evaluation"], "values": best["values"],
                  "rerun_value": after_score},
         "before": {"value": before["objective"], "values": before["values"]},
-        "scenarios": {n: {"before": members[0][n], "after": members[1][n]} for n in names},
+        "scenarios": {n: {"before": members[0][n], "after": members[1][n]} for _, n, _ in plan},
+        "horizons": {s.name: h for s, h in zip(scen, horizons)},
+        "verify": _verify_summary(plan, scen, *verify, cfg["perturb"]),
         "evaluations": len(history), "generations": state["generation"], "planned_generations": state["n_gen"],
         "popsize": state["popsize"], "penalised": sum(1 for h in history if h["objective"] >= PENALTY),
         "stopped_early": state.get("stop"), "config": cfg, "command": state.get("command"),
@@ -654,4 +908,137 @@ def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_i
             return f"{m['max_abs_ef']:.4f} N" if m.get("max_abs_ef") is not None else m.get("status")
         print(f"  {n}: max |e_f| {f(b)} -> {f(a)}", file=stream)
     print(f"wrote {out / 'best.toml'}, {out / 'tune.json'}", file=stream)
+    _print_verify(summary["verify"], stream)
     return EXIT_OK if all(m["status"] == "complete" for m in members[1].values()) else EXIT_FAILED
+
+
+# --------------------------------------------------------------------------- verify
+
+#: The force error a verified set is held to (the paper's 0.1 N) [N].
+HOLD_LIMIT = 0.1
+
+
+def _verify_summary(plan, scen, members: dict, horizons, perturb: Sequence[str]) -> dict:
+    """The verification table of one gain set: a row per member (scenario x condition) with its
+    scored window's and its whole horizon's max |e_f|, its growth over the hold, its status."""
+    rows = []
+    for i, name, p in plan:
+        m, s = members[name], scen[i]
+        rows.append({"member": name, "scenario": s.name, "condition": "as given" if p is None else p.label,
+                     "t_eval": s.run.t_eval, "window_end": s.run.stop_time,
+                     "horizon_end": horizons[i] if horizons[i] is not None else s.run.stop_time,
+                     "max_abs_ef_window": m.get("max_abs_ef_window", m.get("max_abs_ef")),
+                     "max_abs_ef": m.get("max_abs_ef"), "growth_ef": m.get("growth_ef"),
+                     "growth_w": m.get("growth_w"), "status": m.get("status"), "t_fail": m.get("t_fail"),
+                     "holds": bool(m.get("status") == "complete" and m.get("max_abs_ef") is not None
+                                   and m["max_abs_ef"] < HOLD_LIMIT)})
+    vals = [r["max_abs_ef"] if r["status"] == "complete" and r["max_abs_ef"] is not None else math.inf
+            for r in rows]
+    worst = max(range(len(rows)), key=lambda k: vals[k])
+    return {"limit": HOLD_LIMIT, "perturb": list(perturb), "rows": rows,
+            "holds": all(r["holds"] for r in rows),
+            "worst": {"member": rows[worst]["member"], "max_abs_ef": rows[worst]["max_abs_ef"],
+                      "status": rows[worst]["status"]}}
+
+
+def _print_verify(v: dict, stream) -> None:
+    """The verification table as the command's closing lines."""
+    def num(x, fmt):
+        return "-" if x is None else (fmt.format(x) if math.isfinite(x) else "inf")
+    rows = v["rows"]
+    width = max(len(r["member"]) for r in rows)
+    print(f"verify: max |e_f| [N] of best.toml in its scored window and over the whole horizon "
+          f"(t >= t_eval), growth = max over the hold's second half / its first half", file=stream)
+    print(f"  {'member':<{width}}  {'window':>14}  {'horizon':>16}  {'growth e_f':>10}  {'growth W':>8}  status",
+          file=stream)
+    for r in rows:
+        win = f"{num(r['max_abs_ef_window'], '{:.4f}')} ({r['window_end']:g} s)"
+        hor = f"{num(r['max_abs_ef'], '{:.4f}')} ({r['horizon_end']:g} s)"
+        st = r["status"] + (f" at {r['t_fail']:.3f} s" if r["status"] != "complete" and r.get("t_fail") else "")
+        print(f"  {r['member']:<{width}}  {win:>14}  {hor:>16}  {num(r['growth_ef'], '{:.3f}'):>10}  "
+              f"{num(r['growth_w'], '{:.3f}'):>8}  {st}", file=stream)
+    w = v["worst"]
+    verdict = "holds" if v["holds"] else "does NOT hold"
+    print(f"verify: best.toml {verdict} max |e_f| < {v['limit']:g} N over every horizon and condition; worst "
+          f"{num(w['max_abs_ef'], '{:.4f}')} N ({w['member']}, {w['status']})", file=stream)
+
+
+def run_verify(out: str | Path, *, hold: float | None = None, perturb: Sequence[str] | None = None,
+               jobs: int | None = None, scheduler: str | None = None, stream: TextIO | None = None) -> int:
+    """``fatcosim tune --verify DIR``: rerun ``DIR/best.toml`` over the hold horizon and the perturbations.
+
+    Parameters
+    ----------
+    out : str or Path
+        A finished tune's folder (``tune.json`` and ``best.toml``).
+    hold, perturb
+        The horizon and perturbations (``--hold``, ``--perturb``); by default the tune's own (its
+        default horizon when the tune had none).
+    jobs, scheduler, stream
+        The engine's options; where the lines go (stderr).
+
+    Returns
+    -------
+    int
+        0 every member completed (the table, in ``tune.json``'s ``verify`` and on ``stream``, says
+        whether the set holds); 1 a member did not complete; 2 bad input; 130 / 143 stopped.
+    """
+    from ..engine.interrupt import StopSignals
+    from ..engine.tasks import Engine, EngineError
+    from ..scenario.overlay import read_overlay
+    from .sweep import _write_json
+
+    stream = stream or sys.stderr
+    out = Path(out)
+    with StopSignals() as stop:
+        try:
+            try:
+                summary = json.loads((out / "tune.json").read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, ValueError) as exc:
+                raise TuneError(f"{out / 'tune.json'}: no finished tune to verify "
+                                f"({type(exc).__name__}: {getattr(exc, 'strerror', None) or exc})") from None
+            cfg = summary.get("config") if isinstance(summary, dict) else None
+            if not isinstance(cfg, dict) or not summary.get("complete"):
+                raise TuneError(f"{out / 'tune.json'}: not a finished fatcosim tune")
+            try:
+                values = read_overlay(out / "best.toml")
+            except (OSError, ValueError) as exc:
+                raise TuneError(f"{out / 'best.toml'}: {exc}") from None
+            if hold is None:
+                hold = cfg.get("hold") or None  # a tune without hold is verified over the default horizon
+            perturb = list(cfg.get("perturb") or ()) if perturb is None else list(perturb)
+            files = list(cfg.get("files") or ())
+            base_sets = list(cfg.get("sets") or ()) + ([f"plant.fmu={cfg['fmu']}"] if cfg.get("fmu") else [])
+            scen = _load(files, base_sets)
+            bad = [s for s in scen if isinstance(s, Exception)]
+            if bad or not files:
+                raise TuneError(str(bad[0]) if bad else f"{out / 'tune.json'}: no scenario files")
+            plan = _plan(scen, [p for text in perturb for p in parse_perturb(text)])
+            horizons = [hold_horizon(s.run, hold) for s in scen]
+        except (TuneError, SpaceError, SweepError) as exc:
+            print(f"error: {exc}", file=stream)
+            return EXIT_INPUT
+        if any(s.plant.fmu is None for s in scen):
+            from ..plant.build import ensure_fmu_or_report
+            if ensure_fmu_or_report(stream) is None:
+                return EXIT_BUILD
+        try:
+            with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
+                stop.on_stop = engine.interrupt
+                members, _ = _evaluate(engine, files, plan, horizons, base_sets, [values], 0, stop=stop)
+        except _Halt as exc:
+            print(f"{stop.name}: stopped; tune.json unchanged" if stop.signum is not None else f"error: {exc}",
+                  file=stream)
+            return stop.exit_status or EXIT_FAILED
+        except EngineError as exc:
+            print(f"error: {exc}", file=stream)
+            return EXIT_INPUT
+        v = _verify_summary(plan, scen, members[0], horizons, perturb)
+        summary["verify"] = v
+        try:
+            _write_json(out / "tune.json", summary)
+        except OSError as exc:
+            print(f"error: {out / 'tune.json'}: cannot write the verification: {exc.strerror or exc}", file=stream)
+            return EXIT_FAILED
+        _print_verify(v, stream)
+        return EXIT_OK if all(r["status"] == "complete" for r in v["rows"]) else EXIT_FAILED
