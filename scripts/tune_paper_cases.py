@@ -95,7 +95,7 @@ def main(argv=None) -> int:
             continue
         out = a.work / s.name
         if not a.collect:
-            rc = run_tune([f], out, params=space({s.controller.variant}), budget=a.budget, seed=a.seed,
+            rc = run_tune([f], out, params=space({s.controller.variant}), budget=a.budget, seed=a.seed, hold=0,
                           command=f"scripts/tune_paper_cases.py ({s.name})")
             if rc not in (0, 1):
                 return rc
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
         out = a.work / label
         variants = {load_scenario(f).controller.variant for f in rfiles}
         if not a.collect:
-            rc = run_tune(rfiles, out, params=space(variants), budget=a.robust_budget, seed=a.seed,
+            rc = run_tune(rfiles, out, params=space(variants), budget=a.robust_budget, seed=a.seed, hold=0,
                           command=f"scripts/tune_paper_cases.py ({label})")
             if rc not in (0, 1):
                 return rc
