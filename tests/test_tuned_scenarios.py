@@ -82,3 +82,44 @@ def test_4_4_chatter_goes_with_the_control_period(plant_fmu):
         m = {o.label: o.metrics for o in e.run_many(specs)}
     assert m["0.001"]["status"] == "complete" and m["0.001"]["max_abs_ef"] > 1.0
     assert m["0.0001"]["status"] == "complete" and m["0.0001"]["max_abs_ef"] < 0.05
+
+
+@pytest.mark.parametrize("name", ["4.2.1_case1", "4.2.4_case4"])
+def test_retuned_sets_hold_to_3_s_and_at_the_perturbed_walls(name, plant_fmu):
+    """Issue 21: the per-case sets that diverged after the 0.6 s window were retuned with --hold 3
+    --perturb environment.k_e=x0.8,x1.2. Rerun to 3 s, as given and with every term of k_e(t) scaled
+    by 0.8 and 1.2, each stays below 0.1 N and gives the figure hold.json (scripts/check_hold.py)
+    recorded; 1e-6 N allows last-bit differences of another build of the plant in a run that does
+    not chatter (the figures are 0.01-0.03 N)."""
+    from fatcosim.studies.tune import parse_perturb
+    f = TUNED / f"{name}.toml"
+    base = load_scenario(f, [f"plant.fmu={plant_fmu}"])
+    conds = {"as given": []}
+    for p in parse_perturb("environment.k_e=x0.8,x1.2"):
+        conds[p.label] = [p.set_for(base)]
+    specs = [RunSpec(load_scenario(f, [f"plant.fmu={plant_fmu}", "run.stop_time=3.0"] + extra), label, False)
+             for label, extra in conds.items()]
+    with Engine(scheduler="inline") as e:
+        got = {o.label: o.metrics for o in e.run_many(specs)}
+    recorded = {r["condition"]: r for r in
+                json.loads((TUNED / "hold.json").read_text())["files"][f"scenarios/tuned/{name}.toml"]["rows"]}
+    for label, m in got.items():
+        assert m["status"] == "complete" and m["max_abs_ef"] < 0.1, (label, m["status"], m["max_abs_ef"])
+        assert m["max_abs_ef"] == pytest.approx(recorded[label]["max_abs_ef"], abs=1e-6)
+    assert "# verdict: holds 0.1 N" in f.read_text()
+
+
+def test_sets_that_do_not_hold_say_so():
+    """Every tuned file records its hold check; the verdict and the description agree with hold.json."""
+    files = json.loads((TUNED / "hold.json").read_text())["files"]
+    assert len(files) == 59  # 20 per case, 19 robust, 20 robust_all
+    for rel, v in files.items():
+        text = (ROOT / rel).read_text()
+        rows = {r["condition"]: r for r in v["rows"]}
+        holds = all(rows[c]["status"] == "complete" and rows[c]["max_abs_ef"] < 0.1
+                    for c in ("as given", "environment.k_e=x0.8", "environment.k_e=x1.2"))
+        assert "# hold check" in text, rel
+        assert ("# verdict: holds 0.1 N" in text) == holds, rel
+        marked = "[does not hold past 0.6 s or at k_e x0.8 / x1.2" in load_scenario(ROOT / rel).description
+        never = Path(rel).stem in ("4.2.2_case2_f65", "4.2.3_case3", "4.4_robust4_nb3")
+        assert marked == (not holds and not never), rel
