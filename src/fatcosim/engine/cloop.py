@@ -64,6 +64,7 @@ class _FatLoop(ctypes.Structure):
         ("stop", _I), ("fmi_status", _I), ("fmi_function", _I), ("pad0_", _I),
         ("fail_t", _D), ("fail_h", _D),
         ("event", _B), ("term", _B), ("early", _B), ("pad1_", _B), ("last_time", _D),
+        ("jacobi", _I), ("pad2_", _I), ("seen", _D * 9),
     ]
 
 
@@ -157,11 +158,14 @@ class CLoop:
     ring : SampleRing, optional
         The ring to write the rows into (`fatcosim.engine.ring`: shared with the parent
         process, which takes them as they are published).
+    jacobi : bool
+        ``run.coupling = "jacobi"``: the controller at t_n sees the outputs of t_(n-1)
+        (at t_0 the first ones), as in the Python loop.
     """
 
     def __init__(self, ctl, plant: FMUPlant, t0: float, h: float, N: int,
                  limits: tuple[float, float, float], chunk: int, max_wall_s: float = 0.02,
-                 ring: SampleRing | None = None) -> None:
+                 ring: SampleRing | None = None, jacobi: bool = False) -> None:
         self._run = load_loop()
         self.ctl, self.plant, self.law = ctl, plant, ctl.law
         L = self.state = _FatLoop()
@@ -185,6 +189,7 @@ class CLoop:
         L.ix_e = names.index("x_e") if "x_e" in names else -1
         L.ik_e = names.index("k_e") if "k_e" in names else -1
         L.max_wall_s = max_wall_s
+        L.jacobi = int(bool(jacobi))
         self.ring = ring if ring is not None else SampleRing(int(chunk), shared=False)
         r = self.ring
         r.start()

@@ -262,10 +262,11 @@ def run_stream(scenario: Scenario, sink: Sink | None, *, fmu: str | Path | None 
             from .cloop import why_not
             why = why_not(ctl, plant)
         loop0 = _time.perf_counter()
+        jacobi = run.coupling == "jacobi"
         if why is None:
-            _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring)
+            _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring, jacobi)
         else:
-            _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring)
+            _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring, jacobi)
     except PlantError as exc:
         if state["n_done"] == 0:
             raise
@@ -297,14 +298,14 @@ def run_stream(scenario: Scenario, sink: Sink | None, *, fmu: str | Path | None 
             "interface": plant.interface, "log": list(plant.log), "run_info": run_info}
 
 
-def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring=None):
+def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring=None, jacobi=False):
     """The loop in C (`fatcosim.engine.cloop`): samples until its ring is full or 20 ms have
     passed per call; the sink (or, with a shared ``ring``, waiting for its reader), progress
     and signals between calls. Fills ``state`` as :func:`_python_loop` does."""
     from .cloop import CLoop, RUNNING
     from .ring import FULL_WAIT_S
 
-    loop = CLoop(ctl, plant, t0, h, N, limits, chunk, ring=ring)
+    loop = CLoop(ctl, plant, t0, h, N, limits, chunk, ring=ring, jacobi=jacobi)
 
     def flush():
         if loop.filled:
@@ -336,7 +337,8 @@ def _c_loop(ctl, plant, t0, h, N, limits, sink, progress, chunk, state, ring=Non
         ctl.f_true = ctl.f_m = loop.state.f_m
 
 
-def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring=None):
+def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, ring=None,
+                 jacobi=False):
     """The loop in Python, one sample at a time: the definition the C loop repeats.
 
     The master samples the plant's outputs at t_n = t0 + n h, calls the controller, and
@@ -345,7 +347,9 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, 
     position error does. ``y`` holds the plant's first outputs. Samples go to ``sink`` every
     ``chunk`` rows; ``state["flush"]`` hands over the rest (with a ``ring``: each row into
     it as it is made). ``state`` gets ``n_done`` as the loop goes, and ``reason`` and
-    ``t_fail`` when it stops early.
+    ``t_fail`` when it stops early. With ``jacobi`` (``run.coupling = "jacobi"``) the
+    controller at t_n gets the outputs of t_(n-1) (at t_0 the first ones); the checks and the
+    row keep the outputs at t_n.
     """
     max_f, max_tau, max_pos = limits
     # one flat buffer of C doubles, a row per sample, handed to the sink every `chunk` rows:
@@ -373,6 +377,7 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, 
     law = getattr(ctl, "law", ctl)
     weights = law.weights
     isfinite, nan = math.isfinite, math.nan
+    seen = y[:]  # what the controller sees with jacobi: y(t_(n-1)), y(t_0) at n = 0
     for n in range(N + 1):
         t = t0 + n * h
         m = y[:]
@@ -385,7 +390,8 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, 
             reason = f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {max_f:g} N"
         tau1 = tau2 = nan
         if reason is None:
-            tau1, tau2 = ctl.step(t, m)
+            # run.coupling: sequential, tau(t_n) from y(t_n); jacobi, from y(t_(n-1))
+            tau1, tau2 = ctl.step(t, seen if jacobi else m)
             if not (-max_tau <= tau1 <= max_tau and -max_tau <= tau2 <= max_tau):
                 if not (isfinite(tau1) and isfinite(tau2)):
                     reason = "non-finite torque command"
@@ -413,6 +419,7 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, 
             progress(n, N)
         if n == N:
             return
+        seen = m
         # the step ends exactly on the grid (t_n + (t_{n+1} - t_n) == t_{n+1}, Sterbenz), so
         # the plant's output time is the controller's sample time, bit for bit: a profile
         # jump at a sample is right-hand on both sides (t_n + h can be 1 ulp short)

@@ -129,6 +129,10 @@ class RunConfig:
     strict : bool
         Any sanity warning makes the run ``failed`` with the warning as its reason
         (``--strict``; docs/execution.md, "What stable means").
+    coupling : str
+        ``"sequential"`` (the default): the controller at t_n sees the plant's outputs at
+        t_n. ``"jacobi"``: it sees those of the previous communication point t_(n-1), and at
+        t_0 the plant's initial outputs, as in a fixed-step Jacobi master (docs/export.md).
     """
 
     stop_time: float
@@ -141,6 +145,7 @@ class RunConfig:
     output_every: int = 1
     timeout: float | None = None
     strict: bool = False
+    coupling: str = "sequential"
 
     @property
     def n_steps(self) -> int:
@@ -153,6 +158,9 @@ class RunConfig:
         (some 30 times what a healthy plant and controller take)."""
         return self.timeout if self.timeout is not None else 60.0 + 1e-3 * self.n_steps
 
+
+#: ``run.coupling``: what the controller sees at t_n (`RunConfig`).
+COUPLINGS = ("sequential", "jacobi")
 
 #: The plant contract's variable names (docs/plant-interface.md): inputs, required outputs,
 #: optional outputs; the keys allowed in ``[plant.variables]``.
@@ -789,6 +797,7 @@ def _run(t: _Table) -> RunConfig:
         output_every=t.integer("output_every", 1, lo=1),
         timeout=t.number("timeout", gt=0.0) if t.has("timeout") else None,
         strict=_boolean(t, "strict", False),
+        coupling=t.string("coupling", "sequential", COUPLINGS),
     )
 
 
@@ -1020,7 +1029,7 @@ def _build(data: Mapping[str, Any], ctx: _Ctx, source: Path | None) -> Scenario:
 
     run = _run(top.sub("run", ("stop_time", "step", "start_time", "t_eval", "max_force",
                                 "max_torque", "max_position_error", "output_every", "timeout",
-                                "strict")))
+                                "strict", "coupling")))
     plant = _plant(top.sub("plant", ("fmu", "parameters", "variables", "parameter_names",
                                      "interface", "rtol"),
                            required=False), source)
@@ -1236,6 +1245,8 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         d["run"]["timeout"] = r.timeout
     if r.strict:
         d["run"]["strict"] = True
+    if r.coupling != "sequential":
+        d["run"]["coupling"] = r.coupling
     plant: dict[str, Any] = {}
     if s.plant.fmu is not None:
         plant["fmu"] = str(s.plant.fmu)

@@ -121,9 +121,12 @@ API int fl_run(FatLoop *L) {
             L->n = n + 1;
             return L->stop = FL_FORCE;
         }
+        /* run.coupling (engine/master.py): jacobi, the controller sees y(t_(n-1)), y(t_0) at n = 0 */
+        if (L->jacobi && n == 0) memcpy(L->seen, y, sizeof L->seen);
+        const double *m = L->jacobi ? L->seen : y;
         /* the perfect sensor (control/sensed.py): f_m = f_e */
-        L->f_m = y[8];
-        for (int i = 0; i < 9; i++) s->m[i] = y[i];
+        L->f_m = m[8];
+        for (int i = 0; i < 9; i++) s->m[i] = m[i];
         s->t = t;
         L->ctl_step(s);
         const double tau1 = s->tau1, tau2 = s->tau2;
@@ -134,6 +137,7 @@ API int fl_run(FatLoop *L) {
         if (fabs(y[5] - s->y_d) > L->max_pos || (!s->contact && fabs(y[4] - s->x_d) > L->max_pos))
             return L->stop = FL_POSITION;
         if (n == L->N) return L->stop = FL_END;
+        if (L->jacobi) memcpy(L->seen, y, sizeof L->seen);
         /* the step ends exactly on the grid, as in the master */
         const double step = (L->t0 + (double)(n + 1) * L->h) - t;
         if (plant_step(L, t, step, tau1, tau2) != FL_RUNNING) return L->stop;
@@ -154,6 +158,6 @@ API long fl_layout(const char *name) {
     FIELD(max_pos); FIELD(n); FIELD(N); FIELD(ix_e); FIELD(ik_e); FIELD(rows); FIELD(head); FIELD(tail); FIELD(filled);
     FIELD(capacity); FIELD(slot); FIELD(max_wall_s); FIELD(stop); FIELD(fmi_status); FIELD(fmi_function); FIELD(pad0_);
     FIELD(fail_t); FIELD(fail_h); FIELD(event); FIELD(term); FIELD(early); FIELD(pad1_);
-    FIELD(last_time);
+    FIELD(last_time); FIELD(jacobi); FIELD(pad2_); FIELD(seen);
     return -1;
 }

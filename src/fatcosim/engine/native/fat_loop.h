@@ -78,6 +78,11 @@ typedef struct {
     /* fmi3DoStep's out-arguments (fmi3Boolean is C99 bool) */
     _Bool event, term, early, pad1_;
     double last_time;
+
+    /* run.coupling: 0 sequential (the controller at t_n sees y(t_n)), 1 jacobi (it sees
+       `seen`, y(t_(n-1)); at n = 0 y(t_0)) */
+    int32_t jacobi, pad2_;
+    double seen[9];
 } FatLoop;
 
 /* Columns of a recorded row (engine/derived.py MEASURED). */
