@@ -791,6 +791,9 @@ def build_parser() -> argparse.ArgumentParser:
     _strict_option(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
+
+    from .export.cli import add_parser as add_export  # docs/export.md
+    add_export(sub)
     _wrap_all(parser)
     return parser
 

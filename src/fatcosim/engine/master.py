@@ -43,13 +43,18 @@ def make_controller(scenario: Scenario) -> SensedController:
     """The scenario's control law (``controller.law``) behind its force sensor (``[sensor]``),
     sampled at its communication step. ``controller.implementation = "fast"`` (the default)
     runs the laws that have a C kernel (FAT and B0, `fatcosim.control.fast.FAST_LAWS`) on it;
-    ``"reference"`` runs the pure-Python laws."""
+    ``"reference"`` runs the pure-Python laws; ``"fmu"`` steps the controller FMU exported
+    for the scenario (`fatcosim.export.fmu_controller`)."""
     r, c, h = scenario.references, scenario.controller, scenario.run.step
     sensor = ForceSensor(scenario.sensor, h)
     make = LAWS[c.law]
     if c.implementation == "fast":
         make = FAST_LAWS.get(c.law, make)
-    law = make(c, r.x_d, r.y_d, r.f_d, h, sensor.threshold)
+    if c.implementation == "fmu":  # the exported controller FMU (docs/export.md)
+        from ..export.fmu_controller import FMUControllerLaw
+        law = FMUControllerLaw(scenario)
+    else:
+        law = make(c, r.x_d, r.y_d, r.f_d, h, sensor.threshold)
     return SensedController(law, sensor, c.law)
 
 

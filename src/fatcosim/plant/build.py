@@ -24,6 +24,7 @@ from pathlib import Path
 from ..data import fmu_dir, plant_src_dir
 
 __all__ = [
+    "pack_fmu",
     "BuildError",
     "build_fmu",
     "build_fmu3",
@@ -103,17 +104,21 @@ def _compiler(cc: str | None) -> list[str]:
     return find_compiler(cc, error=BuildError)
 
 
-def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES) -> None:
+def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES,
+             model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+             extra: tuple[str, ...] = ()) -> None:
+    """Compile ``sources`` (relative to ``model_dir``, or absolute) with ``extra`` flags
+    (include folders, defines) into ``binary``."""
     command = [
-        *_compiler(cc), *CFLAGS,
-        "-I", str(fmi_headers_dir()), "-I", str(MODEL_DIR),
-        *(str(MODEL_DIR / f) for f in sources),
+        *_compiler(cc), *CFLAGS, *extra,
+        "-I", str(fmi_headers_dir()), "-I", str(model_dir),
+        *(str(model_dir / f) for f in sources),
         "-o", str(binary), "-lm",
     ]
     proc = subprocess.run(command, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(
-            f"compiling {MODEL_IDENTIFIER} failed (exit status {proc.returncode}): "
+            f"compiling {identifier} failed (exit status {proc.returncode}): "
             + " ".join(shlex.quote(c) for c in command),
             stderr=proc.stderr,
             command=command,
@@ -187,15 +192,40 @@ def _build(out: Path, force: bool, cc: str | None, sources: tuple[str, ...], bin
         raise BuildError(f"unknown platform {platform!r} (one of {', '.join(PLATFORMS)})")
     if not force and not fmu_is_stale(out):
         return out
+    return pack_fmu(out, sources, members, platform=platform, cc=cc, fmi=fmi,
+                    binary_dir=binary_dir, suffix=suffix,
+                    extra_members=lambda tmp, members: _tool_user_members(tmp, members, fmi))
+
+
+def pack_fmu(out: Path, sources: tuple[str, ...], members: list[tuple[Path, str]], *,
+             platform: str = "native", cc: str | None = None, fmi: int = 2,
+             model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+             extra: tuple[str, ...] = (), extra_members=None, binary_dir: str | None = None,
+             suffix: str | None = None) -> Path:
+    """Compile ``sources`` of ``model_dir`` (this machine's binary and those of ``platform``,
+    with the plant's flags plus ``extra``) and pack them with ``members`` (local file, name in
+    the FMU) into the FMU ``out``, replaced atomically. ``extra_members(tmp, members)``, if
+    given, returns the members to pack instead (files it writes go into the folder ``tmp``).
+    The plant's build and the controller FMU's (`fatcosim.export.controller`) both use it;
+    ``binary_dir`` and ``suffix`` default to this machine's for FMI ``fmi``.
+
+    Raises
+    ------
+    BuildError
+        The compiler failed.
+    """
+    if binary_dir is None or suffix is None:
+        binary_dir, suffix = _platform() if fmi == 2 else _platform3()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fatcosim-build-") as tmp:
         binaries = []
         if platform in ("native", "all"):
-            binary = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
-            _compile(binary, cc, sources)
-            binaries.append((binary, f"binaries/{binary_dir}/{MODEL_IDENTIFIER}{suffix}"))
-        binaries += _cross_binaries(platform, Path(tmp), sources, fmi)
-        members = _tool_user_members(Path(tmp), members, fmi)
+            binary = Path(tmp) / f"{identifier}{suffix}"
+            _compile(binary, cc, sources, model_dir, identifier, extra)
+            binaries.append((binary, f"binaries/{binary_dir}/{identifier}{suffix}"))
+        binaries += _cross_binaries(platform, Path(tmp), sources, fmi, model_dir, identifier, extra)
+        if extra_members is not None:
+            members = extra_members(Path(tmp), members)
         fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
         os.close(fd)
         partial = Path(name)
@@ -238,8 +268,9 @@ def mingw_compiler() -> str | None:
     return shutil.which(MINGW_CC)
 
 
-def _cross_binaries(platform: str, tmp: Path, sources: tuple[str, ...],
-                    fmi: int) -> list[tuple[Path, str]]:
+def _cross_binaries(platform: str, tmp: Path, sources: tuple[str, ...], fmi: int,
+                    model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+                    extra: tuple[str, ...] = ()) -> list[tuple[Path, str]]:
     """The cross-compiled binaries ``platform`` asks for, as (local file, name in the FMU)."""
     if platform not in ("win64", "all"):
         return []
@@ -248,15 +279,15 @@ def _cross_binaries(platform: str, tmp: Path, sources: tuple[str, ...],
         raise BuildError(f"--platform {platform} needs the mingw-w64 cross compiler {MINGW_CC} "
                          "(Debian/Ubuntu: apt-get install gcc-mingw-w64-x86-64; or set "
                          "$FATCOSIM_MINGW_CC)")
-    dll = tmp / f"{MODEL_IDENTIFIER}.dll"
-    command = [cc, *CFLAGS_WIN64, "-I", str(fmi_headers_dir()), "-I", str(MODEL_DIR),
-               *(str(MODEL_DIR / f) for f in sources), "-o", str(dll)]
+    dll = tmp / f"{identifier}.dll"
+    command = [cc, *CFLAGS_WIN64, *extra, "-I", str(fmi_headers_dir()), "-I", str(model_dir),
+               *(str(model_dir / f) for f in sources), "-o", str(dll)]
     proc = subprocess.run(command, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise BuildError(f"cross-compiling {MODEL_IDENTIFIER} for win64 failed (exit status "
+        raise BuildError(f"cross-compiling {identifier} for win64 failed (exit status "
                          f"{proc.returncode}): " + " ".join(shlex.quote(c) for c in command),
                          stderr=proc.stderr, command=command)
-    return [(dll, f"binaries/{_WIN64_DIR[fmi]}/{MODEL_IDENTIFIER}.dll")]
+    return [(dll, f"binaries/{_WIN64_DIR[fmi]}/{identifier}.dll")]
 
 
 def _generation_time() -> str:

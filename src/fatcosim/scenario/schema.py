@@ -55,7 +55,7 @@ DEFAULT_L2 = 0.035
 _VARIANTS = ("constant_stiffness", "varying_stiffness")
 _ROOTS = ("slow", "fast")
 _ROBUST_FUNCTIONS = ("sgn", "continuous")
-_IMPLEMENTATIONS = ("fast", "reference")
+_IMPLEMENTATIONS = ("fast", "reference", "fmu")
 #: The values of ``controller.law`` (fatcosim.control.laws, docs/baselines.md).
 LAW_NAMES = ("fat", "impedance", "adaptive_pid", "switched_stiffness")
 _DERIVATIVE_MODES = ("adaptive", "clamped", "off")
@@ -371,7 +371,8 @@ class ControllerConfig:
         B2's parameters (used when ``law = "switched_stiffness"``).
     implementation : str
         ``"fast"`` (the C kernel, `fatcosim.control.fast`) or ``"reference"`` (the pure-Python
-        `FATController`); the same numbers to rounding.
+        `FATController`); the same numbers to rounding. ``"fmu"``: the controller FMU exported
+        for the scenario (`fatcosim.export.fmu_controller`), equal to ``"fast"`` to 1e-12 N.
     """
 
     variant: str
@@ -948,8 +949,17 @@ def _controller(t: _Table, plant: PlantConfig, plant_key: str) -> ControllerConf
         k_f=k_f, dz=dz, n_basis=n_basis, basis_period=basis_period, M_d=M_d,
         free_space_root=root, adaptation=adaptation, robust=robust,
         kinematics=Kinematics(*lengths), law=law, adaptive_pid=adaptive_pid,
-        switched_stiffness=switched,
-        implementation=t.string("implementation", "fast", _IMPLEMENTATIONS))
+        switched_stiffness=switched, implementation=_implementation(t, law))
+
+
+def _implementation(t: _Table, law: str) -> str:
+    """``controller.implementation``; ``"fmu"`` (the exported controller FMU, docs/export.md)
+    carries the laws with a C kernel only."""
+    impl = t.string("implementation", "fast", _IMPLEMENTATIONS)
+    if impl == "fmu" and law not in ("fat", "impedance"):
+        raise t.error("implementation", f"'fmu' runs the controller FMU, which carries the laws "
+                                        f"'fat' and 'impedance' only, not controller.law {law!r}")
+    return impl
 
 
 _PID_KEYS = ("k_S", "b_S", "w_p", "w_v", "delta1", "delta2", "Kp0", "alpha1", "alpha2", "Kv0",

@@ -12,7 +12,9 @@
 
 #include "fat_kernel.h"
 
+#ifndef FAT_EXPORT /* the controller FMU builds it with -DFAT_EXPORT= : hidden */
 #define FAT_EXPORT __attribute__((visibility("default")))
+#endif
 
 /* profiles.Profile._segment: value, slope and curvature of the table at t (right-continuous
    at jumps), with a cursor so that a forward-moving t costs O(1); bisect_right otherwise. */

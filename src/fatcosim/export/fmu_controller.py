@@ -1,0 +1,123 @@
+"""``controller.implementation = "fmu"``: fatcosim steps the exported controller FMU
+(`fatcosim.export.controller`) as its control law, through fmpy, in its Python loop.
+
+The FMU is built for the scenario (its start values are the scenario's), loaded once, and driven
+as a Gauss-Seidel master with the plant first would drive it: the sample at t_0 is the one
+``fmi2ExitInitializationMode`` computes from the first measurement; each later sample t_n sets the
+measurement the loop hands over (y(t_n) sequential, y(t_(n-1)) Jacobi) and steps the controller
+from t_(n-1) to t_n. It must equal the built-in kernel to 1e-12 N (tests/test_export.py), which
+checks that every parameter is carried.
+"""
+
+from __future__ import annotations
+
+import atexit
+import shutil
+import tempfile
+import weakref
+from pathlib import Path
+
+from .controller import INPUTS, OUTPUTS, MODEL_IDENTIFIER, GUID, build_controller_fmu
+
+__all__ = ["FMUControllerLaw"]
+
+_IN = [1 + k for k in range(len(INPUTS))]
+_OUT = [10 + k for k in range(len(OUTPUTS))]
+_NAMES = [n for n, _, _ in OUTPUTS]
+
+
+def _free(fmu) -> None:
+    """Free the instance (terminated first when it was initialised)."""
+    try:
+        fmu.terminate()
+    except Exception:  # noqa: BLE001 - fmi2Terminate is refused before initialization
+        pass
+    fmu.freeInstance()
+
+
+class _Weights:
+    """The norms the FMU outputs, in the interface the master reads (`FastWeights`)."""
+
+    def __init__(self, law: "FMUControllerLaw") -> None:
+        self._law = law
+
+    def norm(self) -> float:
+        """Norm of all weights (0 before contact)."""
+        return self._law.w_norm
+
+    def stiffness_norm(self) -> float:
+        """|W6| or ||W6v|| (0 before contact)."""
+        return self._law.w6_norm
+
+
+class FMUControllerLaw:
+    """A control law whose samples are the controller FMU's.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its controller, references and run.step define the FMU (built into a temporary folder,
+        removed at exit).
+    fmu : path-like, optional
+        An FMU exported before (`build_controller_fmu`) to use instead.
+
+    Attributes
+    ----------
+    tau1, tau2, f_d, x_d, y_d, e_f, xr_dot, yr_dot, z_x, z_y, omega_sum, w_norm, w6_norm : float
+        The FMU's outputs of the last sample.
+    contact : bool
+    weights
+        ``norm()`` and ``stiffness_norm()`` of the last sample.
+    implementation : str
+        ``"fmu"``.
+    """
+
+    implementation = "fmu"
+
+    def __init__(self, scenario, fmu=None) -> None:
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self._tmp = None
+        if fmu is None:
+            self._tmp = tempfile.mkdtemp(prefix="fatcosim-fmuctl-")
+            atexit.register(shutil.rmtree, self._tmp, True)
+            fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu")
+        md = read_model_description(str(fmu))
+        if md.guid != GUID:
+            raise ValueError(f"{fmu}: not a fatcosim controller FMU (guid {md.guid})")
+        self._unzip = extract(str(fmu))
+        atexit.register(shutil.rmtree, self._unzip, True)
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=MODEL_IDENTIFIER, instanceName="FatController")
+        self._fmu.instantiate()
+        weakref.finalize(self, _free, self._fmu)
+        self.h = scenario.run.step
+        self._t0 = scenario.run.start_time
+        self._n = -1
+        self.weights = _Weights(self)
+        self.contact = False
+        self.config = scenario.controller
+        for name in _NAMES:
+            setattr(self, name, 0.0)
+
+    def step(self, t: float, m) -> tuple[float, float]:
+        """One sample at ``t`` from ``m`` (q1 q2 dq1 dq2 x y vx vy f_e; x..vy are recomputed by
+        the FMU from q, dq)."""
+        f = self._fmu
+        u = [m[0], m[1], m[2], m[3], m[8]]
+        if self._n < 0:
+            f.setupExperiment(startTime=self._t0)
+            f.enterInitializationMode()
+            f.setReal(_IN, u)
+            f.exitInitializationMode()
+            self._n = 0
+        else:
+            f.setReal(_IN, u)
+            t_prev = self._t0 + self._n * self.h
+            f.doStep(t_prev, (self._t0 + (self._n + 1) * self.h) - t_prev)
+            self._n += 1
+        for name, v in zip(_NAMES, f.getReal(_OUT)):
+            setattr(self, name, v)
+        self.contact = self.contact != 0.0
+        return self.tau1, self.tau2
