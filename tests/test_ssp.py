@@ -109,6 +109,36 @@ def test_libcosim_equals_fatcosim_jacobi(plant_fmu, tmp_path):
     assert np.max(np.abs(f_e - seq.columns["f_e"])) > 1e-3
 
 
+def test_ecos_equals_fatcosim_jacobi(plant_fmu, tmp_path):
+    """ecos (ecospy, another C++ fixed-step master) runs the same SSP with the scenario's
+    parameter set and is Jacobi too: 1e-9 N at every sample of 4.1_ke10k. Without the set
+    it runs the plant's own wall (k_e = 40 kN/m), which the first assertion rules out."""
+    try:
+        from ecospy import EcosSimulation
+    except ImportError as exc:
+        pytest.skip(f"ecospy is not installed ({exc})")
+    except OSError as exc:  # its library needs Debian's libtbb12 (.ci/run installs it)
+        pytest.skip(f"ecospy cannot load its library: {exc}")
+    from fatcosim.export.ssp import PARAMETER_SET
+
+    s = _scenario("4.1_ke10k", plant_fmu)
+    ssp = write_ssp(s, tmp_path / "case.ssp")
+    sim = EcosSimulation(step_size=s.run.step, ssp_path=str(ssp))
+    try:
+        sim.init(parameter_set=PARAMETER_SET)
+        assert sim.get_real("plant::k_e") == 10000.0
+        assert sim.get_real("controller::k_e_guess") == s.controller.k_e_guess
+        f_e = [sim.get_real("plant::f_e")]
+        for _ in range(s.run.n_steps):
+            sim.step()
+            f_e.append(sim.get_real("plant::f_e"))
+        sim.terminate()
+    finally:
+        sim.free()
+    ref = run_scenario(_scenario("4.1_ke10k", plant_fmu, "run.coupling=jacobi"))
+    np.testing.assert_allclose(f_e, ref.columns["f_e"], rtol=0, atol=1e-9)
+
+
 def _fmpy_jacobi(s, times) -> np.ndarray:
     """f_e of a Jacobi loop over fmpy (the plant) and the built-in kernel, the plant stepped from
     ``times(n) = (t_n, h_n)``."""

@@ -4,8 +4,8 @@
 ``controller``, and the connections q1 q2 dq1 dq2 f_e -> controller, tau1 tau2 -> plant),
 ``resources/FingerPlant.fmu`` (or the scenario's plant FMU, when it follows the plant contract's
 names), ``resources/FatController.fmu`` (`fatcosim.export.controller`), one parameter set per
-component (``resources/plant.ssv``: the scenario's plant and environment parameters;
-``resources/controller.ssv``: every controller parameter), and the default experiment: start,
+component, both named :data:`PARAMETER_SET` (``resources/plant.ssv``: the scenario's plant and
+environment parameters; ``resources/controller.ssv``: every controller parameter), and the default experiment: start,
 stop and the fixed step ``run.step`` (the OSP annotation libcosim reads as its base step).
 
 A fixed-step SSP master such as libcosim is Jacobi: the run equals
@@ -24,7 +24,12 @@ from ..scenario.schema import PlantTable, Scenario, env_parameters
 from . import ExportError
 from .controller import INPUTS, INTEGERS, MODEL_IDENTIFIER, OUTPUTS, REALS, build_controller_fmu, start_values
 
-__all__ = ["write_ssp", "plant_parameters", "system_structure", "CONNECTIONS"]
+__all__ = ["write_ssp", "plant_parameters", "system_structure", "CONNECTIONS", "PARAMETER_SET"]
+
+#: The name of both components' parameter sets: libcosim applies a component's first set
+#: whatever its name; ecos applies the set named in ``init(parameter_set=...)`` to every
+#: component, so one name gives both the scenario's values.
+PARAMETER_SET = "scenario"
 
 #: (plant output, controller input) and (controller output, plant input).
 CONNECTIONS = ([("plant", n, "controller", n) for n, _, _ in INPUTS]
@@ -175,8 +180,8 @@ def write_ssp(scenario: Scenario, out: str | Path, *, platform: str = "native") 
         ctl = build_controller_fmu(scenario, Path(tmp) / f"{MODEL_IDENTIFIER}.fmu", platform=platform)
         members = {
             "SystemStructure.ssd": system_structure(scenario, plant_fmu.name).encode(),
-            "resources/plant.ssv": _ssv("plant", plant_values).encode(),
-            "resources/controller.ssv": _ssv("controller", {**{n: reals[n] for n in REALS},
+            "resources/plant.ssv": _ssv(PARAMETER_SET, plant_values).encode(),
+            "resources/controller.ssv": _ssv(PARAMETER_SET, {**{n: reals[n] for n in REALS},
                                                             **{n: ints[n] for n in INTEGERS}}).encode(),
         }
         out.parent.mkdir(parents=True, exist_ok=True)
