@@ -304,3 +304,22 @@ def test_cli_writes_and_only_replaces_its_own(tmp_path, capsys):
 def test_implementation_fmu_needs_a_kernel_law():
     with pytest.raises(ScenarioError, match="controller.implementation"):
         load_scenario(CASE, ["controller.law=adaptive_pid", "controller.implementation=fmu"])
+
+
+def test_win64_dll_exports_only_fmi(tmp_path):
+    """`--platform all` cross-compiles the same sources with mingw-w64 (-Werror): the DLL
+    exports the fmi2 functions and nothing of the model or the kernel."""
+    from fatcosim.plant.build import mingw_compiler
+
+    cc = mingw_compiler()
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    if cc is None or objdump is None:
+        pytest.skip("mingw-w64 (gcc-mingw-w64-x86-64, .ci/run installs it) is not installed")
+    fmu = build_controller_fmu(load_scenario(CASE), tmp_path / "FAT.fmu", platform="all")
+    dll = tmp_path / "FatController.dll"
+    dll.write_bytes(zipfile.ZipFile(fmu).read("binaries/win64/FatController.dll"))
+    table = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True,
+                           check=True).stdout
+    exported = [w for w in table.split() if w.startswith("fmi2")]
+    assert len(set(exported)) >= 30
+    assert "fat_step" not in table and "fc_setup" not in table
