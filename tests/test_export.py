@@ -44,6 +44,26 @@ def trace(plant_fmu):
     return run_scenario(s).columns
 
 
+class _Log(list):
+    """The messages an instance logged, as (status, message): its own callbacks (fmpy's
+    default ones forward to a process-wide logger proxy that another fmpy user in this process,
+    fatcosim's plant wrapper, may have pointed at a callback it has since freed)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+        def logger(env, name, status, category, message):
+            self.append((status, message.decode()))
+
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+
+
 def _slave(fmu: Path, name: str = "c"):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -51,7 +71,8 @@ def _slave(fmu: Path, name: str = "c"):
     md = read_model_description(str(fmu))
     f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    f.instantiate()
+    f.log = _Log()
+    f.instantiate(callbacks=f.log.callbacks)
     return f
 
 
@@ -139,6 +160,23 @@ def test_start_values_are_compiled_in_and_in_the_xml(fat_fmu):
 # cases that exercise every kind of parameter: the constant and varying-stiffness laws, sigma,
 # the robust term, quintic and table and sinusoid references, other gains per case
 FMU_CASES = ["4.1_ke40k", "4.2.2_case2_f65", "4.2.4_case4", "4.3_robust3", "4.x_sigma_nb3"]
+
+
+def test_implementation_fmu_carries_sines_start_and_chirp(plant_fmu):
+    """The profile parameters the paper cases leave at zero: a chirp on f_d (the shipped example),
+    two more sinusoids on f_d and y_d, switched on at 0.2 s, a jump in the f_d table."""
+    sets = [f"plant.fmu={plant_fmu}",
+            "references.f_d.sines=[{amplitude = 0.5, period = 0.05, phase = 0.01}]",
+            "references.f_d.start=0.2",
+            "references.f_d.table=[[0.0, 0.0], [0.08, 0.0], [0.13, 20.0], [0.4, 20.0], [0.4, 22.0]]",
+            "references.y_d.sines=[{amplitude = 0.001, period = 0.3}]"]
+    example = ROOT / "scenarios" / "examples" / "fd_chirp.toml"
+    a = run_scenario(load_scenario(example, sets))
+    b = run_scenario(load_scenario(example, sets + ["controller.implementation=fmu"]))
+    assert a.metrics["status"] == "complete" and len(a.columns["f_e"]) == len(b.columns["f_e"])
+    assert np.ptp(np.asarray(a.columns["f_e"])[-200:]) > 5  # the chirp is tracked
+    for k in ("f_e", "tau1", "tau2", "y"):
+        np.testing.assert_allclose(b.columns[k], a.columns[k], rtol=0, atol=1e-12, err_msg=k)
 
 
 @pytest.mark.parametrize("coupling", ["sequential", "jacobi"])
@@ -229,6 +267,10 @@ def test_bad_fmi_calls_are_refused(fat_fmu, trace):
         f.setReal([1], [float("inf")])
     with pytest.raises(FMICallException):
         f.deSerializeFMUstate(b"\0" * 64)
+    errors = [m for status, m in f.log if status >= 3]
+    assert any("communicationStepSize" in m for m in errors)
+    assert any("fixed" in m for m in errors)
+    assert all(len(m.splitlines()) == 1 for m in errors)
     f.doStep(0.0, 1e-3)  # the refused calls changed nothing: the right step still works
     f.terminate()
     with pytest.raises(FMICallException):
@@ -259,6 +301,7 @@ def test_fmu_checks_its_parameters_at_initialization(fat_fmu, trace):
     f.setReal([100 + REALS.index("B_d_y")], [10.0])
     with pytest.raises(FMICallException):
         f.exitInitializationMode()
+    assert any("complex roots" in m and "B_d 10" in m for _, m in f.log)
     f.freeInstance()
 
 

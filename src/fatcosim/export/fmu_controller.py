@@ -26,6 +26,25 @@ _OUT = [10 + k for k in range(len(OUTPUTS))]
 _NAMES = [n for n, _, _ in OUTPUTS]
 
 
+def _callbacks(log: list):
+    """FMI 2.0 callbacks of our own whose logger appends (status, message) to ``log``. Not
+    fmpy's default ones: those forward to a process-wide logger proxy that another fmpy user in
+    the process (the plant wrapper) may have pointed at a callback it has freed since; an FMU
+    error message through them crashed a test process (tests/test_export.py)."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+    def logger(env, name, status, category, message):
+        log.append((int(status), message.decode("utf-8", "replace")))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return cb
+
+
 def _free(fmu) -> None:
     """Free the instance (terminated first when it was initialised)."""
     try:
@@ -70,6 +89,8 @@ class FMUControllerLaw:
         ``norm()`` and ``stiffness_norm()`` of the last sample.
     implementation : str
         ``"fmu"``.
+    log : list of (int, str)
+        The FMU's log messages (status, message).
     """
 
     implementation = "fmu"
@@ -90,7 +111,10 @@ class FMUControllerLaw:
         atexit.register(shutil.rmtree, self._unzip, True)
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
                               modelIdentifier=MODEL_IDENTIFIER, instanceName="FatController")
-        self._fmu.instantiate()
+        #: (status, message) of everything the FMU logged
+        self.log: list[tuple[int, str]] = []
+        self._cb = _callbacks(self.log)  # kept: the FMU calls back into it
+        self._fmu.instantiate(callbacks=self._cb)
         weakref.finalize(self, _free, self._fmu)
         self.h = scenario.run.step
         self._t0 = scenario.run.start_time
