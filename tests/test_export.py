@@ -19,7 +19,7 @@ import pytest
 from fatcosim.cli import main
 from fatcosim.engine.master import run_scenario
 from fatcosim.export import ExportError
-from fatcosim.export.controller import (GUID, INTEGERS, OUTPUTS, REALS, build_controller_fmu,
+from fatcosim.export.controller import (INTEGERS, OUTPUTS, REALS, build_controller_fmu, guid,
                                         start_values)
 from fatcosim.scenario.schema import ScenarioError, load_scenario
 
@@ -287,7 +287,15 @@ def test_wrong_guid_is_refused(fat_fmu):
                   instanceName="x")
     with pytest.raises(Exception):
         f.instantiate()
-    assert GUID.startswith("{")
+
+
+def test_guid_follows_the_start_values(fat_fmu):
+    """FMUs exported with other values never share a guid (tools cache FMUs by it)."""
+    md = ET.fromstring(zipfile.ZipFile(fat_fmu).read("modelDescription.xml"))
+    s = load_scenario(CASE)
+    assert md.get("guid") == guid(s)
+    assert guid(load_scenario(CASE, ["controller.k_f=20"])) != guid(s)
+    assert guid(load_scenario(CASE)) == guid(s)
 
 
 def test_fmu_checks_its_parameters_at_initialization(fat_fmu, trace):

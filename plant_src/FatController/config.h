@@ -5,6 +5,7 @@
    co-simulation FMU. Model identifier and token (modelDescription.xml says the same). */
 
 #define MODEL_IDENTIFIER FatController
-#define MODEL_GUID "{5f0c2a8e-93d4-4c1b-a6e2-7b3f1d9c4e60}"
+/* MODEL_GUID: in fc_start.h, written by the export (a hash of the sources and start values) */
+#include "fc_start.h"
 
 #endif

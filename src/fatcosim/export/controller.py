@@ -32,12 +32,12 @@ from ..scenario.schema import Scenario
 from . import ExportError
 
 __all__ = ["start_header", "REALS", "INTEGERS", "INPUTS", "OUTPUTS", "MAX_ROWS", "MAX_SINES", "MAX_BASIS",
-           "MODEL_IDENTIFIER", "GUID", "CARRIED_LAWS", "start_values", "model_description",
+           "MODEL_IDENTIFIER", "GENERATION_TOOL", "guid", "CARRIED_LAWS", "start_values", "model_description",
            "build_controller_fmu", "controller_dir"]
 
 MODEL_IDENTIFIER = "FatController"
-#: As config.h's MODEL_GUID.
-GUID = "{5f0c2a8e-93d4-4c1b-a6e2-7b3f1d9c4e60}"
+#: generationTool of the controller FMU's model description (how an FMU of ours is recognised).
+GENERATION_TOOL = "fatcosim export controller"
 MAX_ROWS, MAX_SINES, MAX_BASIS = 32, 4, 64  # model.h FC_MAX_ROWS, FC_MAX_SINES, FC_MAX_BASIS
 #: controller.law values the FMU carries (impedance: FAT with every Q^-1 = 0, as fatcosim runs B0).
 CARRIED_LAWS = ("fat", "impedance")
@@ -191,6 +191,20 @@ def _real(v: float) -> str:
     return repr(float(v))
 
 
+def guid(scenario: Scenario) -> str:
+    """The FMU's guid: a hash of its sources and start values, so that FMUs exported with
+    other values (or from other sources) never share one (tools cache FMUs by guid)."""
+    from ..native import sha256
+
+    digest = sha256(start_header(scenario, with_guid=False).encode())
+    src = controller_dir()
+    kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
+    for f in [*(src / n for n in (*SOURCES, *HEADERS)), kernel / "fat_kernel.c", kernel / "fat_kernel.h"]:
+        digest.update(f.read_bytes())
+    h = digest.hexdigest()
+    return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
+
+
 def model_description(scenario: Scenario) -> str:
     """``modelDescription.xml`` of the controller FMU with ``scenario``'s start values."""
     reals, ints = start_values(scenario)
@@ -230,11 +244,11 @@ def model_description(scenario: Scenario) -> str:
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="{MODEL_IDENTIFIER}"
-  guid="{GUID}"
+  guid="{guid(scenario)}"
   description={q(f"FAT adaptive force-tracking impedance controller of scenario {scenario.name}")}
   author="fatcosim"
   license="MIT"
-  generationTool="fatcosim export controller"
+  generationTool="{GENERATION_TOOL}"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -298,9 +312,10 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
     """
     import tempfile
 
-    from ..plant.build import pack_fmu
+    from ..plant.build import _stamp_model_description, pack_fmu
 
     xml = model_description(scenario)  # raises ExportError first: nothing is built
+    xml = _stamp_model_description(xml)  # version and generationDateAndTime, as the plant's
     src = controller_dir()
     kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
     with tempfile.TemporaryDirectory(prefix="fatcosim-export-") as tmp:
@@ -328,15 +343,17 @@ def _c_double(v: float) -> str:
     return float(v).hex()  # exact
 
 
-def start_header(scenario: Scenario) -> str:
+def start_header(scenario: Scenario, with_guid: bool = True) -> str:
     """``fc_start.h``: the parameters' start values compiled into the FMU (an importer that
-    sets no parameter runs the scenario's controller), the same as the model description's."""
+    sets no parameter runs the scenario's controller), the same as the model description's,
+    and the FMU's guid (`guid`; left out with ``with_guid=False``)."""
     reals, ints = start_values(scenario)
     r = ",\\\n    ".join(f"{_c_double(reals[n])} /* {n} */" for n in REALS)
     i = ",\\\n    ".join(f"{ints[n]} /* {n} */" for n in INTEGERS)
     return ("/* Written by fatcosim export controller: the start values of scenario "
-            f"{scenario.name!r}. */\n#define FC_START_REALS {{\\\n    {r}}}\n"
-            f"#define FC_START_INTS {{\\\n    {i}}}\n")
+            f"{scenario.name!r}. */\n#ifndef FC_START_H\n#define FC_START_H\n#define FC_START_REALS {{\\\n    {r}}}\n"
+            f"#define FC_START_INTS {{\\\n    {i}}}\n"
+            + (f'#define MODEL_GUID "{guid(scenario)}"\n' if with_guid else "") + "#endif\n")
 
 
 def _documentation(xml: str, scenario: Scenario) -> str:

@@ -17,7 +17,7 @@ import tempfile
 import weakref
 from pathlib import Path
 
-from .controller import INPUTS, OUTPUTS, MODEL_IDENTIFIER, GUID, build_controller_fmu
+from .controller import GENERATION_TOOL, INPUTS, MODEL_IDENTIFIER, OUTPUTS, build_controller_fmu
 
 __all__ = ["FMUControllerLaw"]
 
@@ -105,8 +105,9 @@ class FMUControllerLaw:
             atexit.register(shutil.rmtree, self._tmp, True)
             fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu")
         md = read_model_description(str(fmu))
-        if md.guid != GUID:
-            raise ValueError(f"{fmu}: not a fatcosim controller FMU (guid {md.guid})")
+        if md.generationTool != GENERATION_TOOL:
+            raise ValueError(f"{fmu}: not a fatcosim controller FMU (generationTool "
+                             f"{md.generationTool!r})")
         self._unzip = extract(str(fmu))
         atexit.register(shutil.rmtree, self._unzip, True)
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
