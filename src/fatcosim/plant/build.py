@@ -105,10 +105,11 @@ def _compiler(cc: str | None) -> list[str]:
 
 
 def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES,
-             model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+             model_dir: Path | None = None, identifier: str = MODEL_IDENTIFIER,
              extra: tuple[str, ...] = ()) -> None:
-    """Compile ``sources`` (relative to ``model_dir``, or absolute) with ``extra`` flags
-    (include folders, defines) into ``binary``."""
+    """Compile ``sources`` (relative to ``model_dir``, default `MODEL_DIR` as it is at the
+    call, or absolute) with ``extra`` flags (include folders, defines) into ``binary``."""
+    model_dir = MODEL_DIR if model_dir is None else model_dir
     command = [
         *_compiler(cc), *CFLAGS, *extra,
         "-I", str(fmi_headers_dir()), "-I", str(model_dir),
@@ -199,7 +200,7 @@ def _build(out: Path, force: bool, cc: str | None, sources: tuple[str, ...], bin
 
 def pack_fmu(out: Path, sources: tuple[str, ...], members: list[tuple[Path, str]], *,
              platform: str = "native", cc: str | None = None, fmi: int = 2,
-             model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+             model_dir: Path | None = None, identifier: str = MODEL_IDENTIFIER,
              extra: tuple[str, ...] = (), extra_members=None, binary_dir: str | None = None,
              suffix: str | None = None) -> Path:
     """Compile ``sources`` of ``model_dir`` (this machine's binary and those of ``platform``,
@@ -207,7 +208,8 @@ def pack_fmu(out: Path, sources: tuple[str, ...], members: list[tuple[Path, str]
     the FMU) into the FMU ``out``, replaced atomically. ``extra_members(tmp, members)``, if
     given, returns the members to pack instead (files it writes go into the folder ``tmp``).
     The plant's build and the controller FMU's (`fatcosim.export.controller`) both use it;
-    ``binary_dir`` and ``suffix`` default to this machine's for FMI ``fmi``.
+    ``binary_dir`` and ``suffix`` default to this machine's for FMI ``fmi``, ``model_dir`` to
+    `MODEL_DIR` as it is at the call.
 
     Raises
     ------
@@ -269,9 +271,10 @@ def mingw_compiler() -> str | None:
 
 
 def _cross_binaries(platform: str, tmp: Path, sources: tuple[str, ...], fmi: int,
-                    model_dir: Path = MODEL_DIR, identifier: str = MODEL_IDENTIFIER,
+                    model_dir: Path | None = None, identifier: str = MODEL_IDENTIFIER,
                     extra: tuple[str, ...] = ()) -> list[tuple[Path, str]]:
     """The cross-compiled binaries ``platform`` asks for, as (local file, name in the FMU)."""
+    model_dir = MODEL_DIR if model_dir is None else model_dir
     if platform not in ("win64", "all"):
         return []
     cc = mingw_compiler()
