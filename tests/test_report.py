@@ -39,7 +39,7 @@ def test_paper_folder_exit_0_and_files(paper_report):
     for f in ("report.md", "report.html", "summary.json", "figures/figures.json"):
         assert (out / f).is_file(), f
     html = (out / "report.html").read_text()
-    assert "<table>" in html and '<img src="figures/fig04_error.png"' in html
+    assert "<table>" in html and re.search(r'<img [^>]*src="figures/fig04_error.png"', html)
 
 
 def test_one_row_per_scenario_numbers_match_summary_and_metrics(paper_report):
@@ -237,7 +237,8 @@ def test_markdown_to_html_basics():
     h = markdown_to_html("# T\n\npara `a|b` **bold**\n\n| a | b |\n|---|---|\n| 1 \\| x | 2 |\n\n"
                          "- item\n- two\n\n![f](figures/x.png)\n\n```\ncode <x>\n```\n")
     assert "<h1>T</h1>" in h and "<code>a|b</code>" in h and "<strong>bold</strong>" in h
-    assert "<td>1 | x</td>" in h and "<li>two</li>" in h and '<img src="figures/x.png" alt="f">' in h
+    assert "<td>1 | x</td>" in h and "<li>two</li>" in h
+    assert re.search(r'<img (?=[^>]*alt="f")(?=[^>]*src="figures/x.png")', h)
     assert "code &lt;x&gt;" in h
 
 
