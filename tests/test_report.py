@@ -1,6 +1,10 @@
 """`fatcosim report`: parallel runs, report.md / summary.json / figures.json, verdicts, exit statuses."""
 import json
+import os
 import re
+import shutil
+import subprocess
+from html import unescape as html_unescape
 from pathlib import Path
 
 import pytest
@@ -256,3 +260,93 @@ def test_no_formula_asterisk_outside_code_spans(paper_report):
            if not re.search(r"\*\*\w", m.group(0))]
     assert bad == []
     assert _outside_code("x `a*b` y") == "x  y"
+
+
+# --------------------------------------------------------------------------- report.html in a browser
+
+#: Debian's headless Chromium (.ci/run installs it); flags that work without a display or network
+_CHROMIUM = next((p for p in (shutil.which("chromium"), shutil.which("chromium-browser")) if p), None)
+_CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                   "--disable-background-networking", "--disable-component-update", "--disable-sync")
+
+#: The test-only page: report.html with this script before </body>; once the page has loaded it
+#: writes what the browser made of every image and table into the DOM, which --dump-dom prints.
+#: (The shipped report.html has no script; test_report_html_in_chromium checks that too.)
+_PROBE = """<script>
+window.addEventListener("load", function () {
+  var images = Array.from(document.images).map(function (i) {
+    return {src: i.getAttribute("src"), width: i.naturalWidth, height: i.naturalHeight}; });
+  var tables = Array.from(document.querySelectorAll("table")).map(function (t) {
+    return {head: t.tHead ? t.tHead.rows.length : 0, body: t.tBodies.length ? t.tBodies[0].rows.length : 0,
+            cells: t.rows.length ? t.rows[t.rows.length - 1].cells.length : 0}; });
+  var out = document.createElement("pre");
+  out.id = "fatcosim-probe";
+  out.textContent = JSON.stringify({images: images, tables: tables});
+  document.body.appendChild(out);
+});
+</script>"""
+
+
+def _chromium(args, profile: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([_CHROMIUM, *_CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
+                          capture_output=True, text=True, timeout=180)
+
+
+def _md_tables(md: str) -> list[tuple[int, int]]:
+    """(header cells, body rows) of every pipe table of a Markdown text, outside code fences."""
+    tables, block, fence = [], [], False
+    for line in md.splitlines() + [""]:
+        if line.lstrip().startswith("```"):
+            fence = not fence
+        if not fence and line.strip().startswith("|"):
+            block.append(line.strip())
+            continue
+        if len(block) >= 2 and re.match(r"\|[-:| ]+\|?$", block[1]):
+            tables.append((len(re.split(r"(?<!\\)\|", block[0].strip("|"))), len(block) - 2))
+        block = []
+    return tables
+
+
+@pytest.mark.skipif(_CHROMIUM is None, reason="Debian's chromium is not installed (apt-get install chromium; "
+                                              ".ci/run installs it): report.html not checked in a browser")
+def test_report_html_in_chromium(paper_report, tmp_path):
+    """Every figure of report.html loads (its naturalWidth is the PNG's own width, > 0), and every
+    table has the rows and columns of its Markdown; a screenshot of the page is kept
+    ($FATCOSIM_SCREENSHOT_DIR/report.png, .ci/run: report-ci/browser/, else the test's tmp folder)."""
+    from PIL import Image
+
+    out, _ = paper_report
+    page = (out / "report.html").read_text()
+    assert "<script" not in page  # the page users open runs nothing
+    # the probe page beside a copy of the figures, so that figures/... resolve as in report.html
+    shutil.copytree(out / "figures", tmp_path / "page" / "figures")
+    probe = tmp_path / "page" / "probe.html"
+    probe.write_text(page.replace("</body>", _PROBE + "</body>"))
+    run = _chromium(["--run-all-compositor-stages-before-draw", "--virtual-time-budget=20000",
+                     "--dump-dom", probe.as_uri()], tmp_path / "profile")
+    found = re.search(r'<pre id="fatcosim-probe">(.*?)</pre>', run.stdout, re.S)
+    assert found, f"chromium printed no probe result (exit {run.returncode}): {run.stderr[-500:]}"
+    seen = json.loads(html_unescape(found.group(1)))
+    manifest = json.loads((out / "figures" / "figures.json").read_text())
+    assert [i["src"] for i in seen["images"]] == [f["file"] for f in manifest]
+    for img in seen["images"]:
+        with Image.open(out / img["src"]) as png:
+            assert (img["width"], img["height"]) == png.size, img["src"]
+        assert img["width"] > 0
+    md = (out / "report.md").read_text()
+    expected = _md_tables(md)
+    assert [(t["cells"], t["body"]) for t in seen["tables"]] == expected
+    assert all(t["head"] == 1 for t in seen["tables"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert seen["tables"][0]["body"] == len(summary["scenarios"])  # the results table: a row a run
+    shots = Path(os.environ.get("FATCOSIM_SCREENSHOT_DIR") or tmp_path)
+    shots.mkdir(parents=True, exist_ok=True)
+    shot = shots / "report.png"
+    run = _chromium(["--run-all-compositor-stages-before-draw", "--virtual-time-budget=20000",
+                     "--hide-scrollbars", "--window-size=1280,4000", f"--screenshot={shot}",
+                     (out / "report.html").as_uri()], tmp_path / "profile2")
+    assert shot.is_file(), f"no screenshot (exit {run.returncode}): {run.stderr[-500:]}"
+    with Image.open(shot) as png:
+        assert png.size == (1280, 4000)
+        assert len(png.convert("L").getcolors(1 << 16) or ()) > 16  # not a blank page
+    print(f"screenshot of report.html: {shot}")
