@@ -34,10 +34,11 @@ import shlex
 import shutil
 import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
+
+from .atomic import replacing
 
 __all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler", "sha256",
            "fmi_headers_dir", "library"]
@@ -162,23 +163,16 @@ class CLibrary:
                    *(str(Path(self.folder) / f) for f in self.sources), "-lm"]
         try:
             out.parent.mkdir(parents=True, exist_ok=True)
-            fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
-            os.close(fd)
+            with replacing(out, mode=0o755) as partial:
+                proc = subprocess.run([*command, "-o", str(partial)], capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise NativeBuildError(
+                        f"compiling the {self.what} failed (exit status {proc.returncode}): "
+                        + " ".join(shlex.quote(c) for c in command), stderr=proc.stderr)
         except OSError as exc:
             raise NativeBuildError(f"cannot write the {self.what} to {out.parent}: "
                                    f"{exc.strerror or exc} (set FATCOSIM_CACHE_DIR to a writable "
                                    "folder)") from None
-        partial = Path(name)
-        try:
-            proc = subprocess.run([*command, "-o", str(partial)], capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise NativeBuildError(
-                    f"compiling the {self.what} failed (exit status {proc.returncode}): "
-                    + " ".join(shlex.quote(c) for c in command), stderr=proc.stderr)
-            os.chmod(partial, 0o755)
-            os.replace(partial, out)
-        finally:
-            partial.unlink(missing_ok=True)
         return out
 
     def load(self, layout: str, checks: list[tuple[str, int]]) -> ctypes.PyDLL:

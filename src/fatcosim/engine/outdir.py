@@ -27,6 +27,8 @@ import stat
 import uuid
 from pathlib import Path, PurePosixPath
 
+from ..atomic import write_atomic
+
 __all__ = ["OutputError", "OutputLock", "StagedDir", "OwnedFolder", "check_output_root", "check_replaceable",
            "clear_owned", "read_marker", "write_marker", "write_failure", "remove_stale", "PART", "MARKER", "KINDS"]
 
@@ -100,9 +102,7 @@ def write_marker(folder: str | Path, kind: str, files) -> None:
     renamed; the temporary name is the marker's own and never counts as a file in the way)."""
     folder = Path(folder)
     data = {"written_by": "fatcosim", "kind": kind, "version": _version(), "files": sorted(set(files))}
-    tmp = folder / (MARKER + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, folder / MARKER)
+    write_atomic(folder / MARKER, json.dumps(data, indent=1) + "\n", folder / (MARKER + ".tmp"))
 
 
 def _walk_files(folder: Path) -> list[str]:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_atomic
 from .csvout import open_csv, write_rows, write_text
 
 __all__ = ["COLUMNS", "COLUMN_UNITS", "METRIC_UNITS", "RunResult", "compute_metrics", "write_csv", "read_csv",
@@ -174,9 +175,7 @@ def write_metrics(path: str | Path, metrics: dict) -> None:
     out = {k: v for k, v in metrics.items() if k != "units"}
     out["units"] = metric_units(out)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(_jsonable(out), indent=2) + "\n")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(_jsonable(out), indent=2) + "\n", path.with_name(f".{path.name}.tmp-{os.getpid()}"))
 
 
 def write_units(csv_path: str | Path, names) -> Path:

@@ -33,6 +33,7 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
+from ..atomic import write_atomic
 from ..scenario.schema import Scenario
 from .interrupt import STOP_SIGNALS, StopSignals, Stopped
 
@@ -164,9 +165,7 @@ def _worker_fmu(digest: str, name: str, data: bytes) -> Path:
     path = folder / name
     if not path.is_file():
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f".{name}.{os.getpid()}.{threading.get_ident()}.part"
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
+        write_atomic(path, data, folder / f".{name}.{os.getpid()}.{threading.get_ident()}.part")
     return path
 
 

@@ -21,6 +21,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from ..atomic import replacing
 from ..data import fmu_dir, plant_src_dir
 
 __all__ = [
@@ -196,17 +197,10 @@ def _build(out: Path, force: bool, cc: str | None, sources: tuple[str, ...], bin
             binaries.append((binary, f"binaries/{binary_dir}/{MODEL_IDENTIFIER}{suffix}"))
         binaries += _cross_binaries(platform, Path(tmp), sources, fmi)
         members = _tool_user_members(Path(tmp), members, fmi)
-        fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
-        os.close(fd)
-        partial = Path(name)
-        try:
+        with replacing(out, mode=0o644) as partial:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
                 for local, arcname in binaries + members:
                     zf.write(local, arcname)
-            os.chmod(partial, 0o644)
-            os.replace(partial, out)
-        finally:
-            partial.unlink(missing_ok=True)
     return out
 
 

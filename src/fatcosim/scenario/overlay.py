@@ -24,6 +24,7 @@ import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from ..atomic import write_atomic
 from .schema import ScenarioError, Scenario, read_toml, scenario_to_dict
 
 __all__ = ["read_overlay", "overlay_sets", "write_overlay", "split_key", "get_value",
@@ -133,6 +134,4 @@ def write_overlay(path: str | Path, values: Mapping[str, Any], header: Iterable[
             raise ValueError(f"{k}: not a finite value: {v}")
         lines.append(f"{toml_value(k)} = {toml_value(v)}")
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(path)
+    write_atomic(path, "\n".join(lines) + "\n", path.with_name(path.name + ".tmp"))

@@ -25,7 +25,6 @@ import csv
 import itertools
 import json
 import math
-import os
 import sys
 import time
 import zlib
@@ -34,6 +33,8 @@ from pathlib import Path
 from typing import Iterable, TextIO
 
 import numpy as np
+
+from ..atomic import write_atomic
 
 __all__ = ["Block", "Variant", "STUDY", "SIGMAS", "LAW_LABELS", "plan", "run_metrics", "aggregate",
            "run_study", "noise_figure", "delay_figure", "baseline_section", "fx_from_torques"]
@@ -622,9 +623,8 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
                "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(directory),
                "blocks": [b.name for b in chosen], "figures": figures, "aggregates": aggs,
                "wall_s": time.perf_counter() - t0}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=1, default=str) + "\n")
-    os.replace(tmp, summary_path)  # last: its "complete" flag says the folder is whole
+    # last: its "complete" flag says the folder is whole
+    write_atomic(summary_path, json.dumps(summary, indent=1, default=str) + "\n", out / "summary.json.tmp")
     print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
           file=stream)
     return stop.exit_status or (1 if n_failed else 0)

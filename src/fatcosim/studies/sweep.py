@@ -35,6 +35,7 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
+from ..atomic import replacing
 from .space import SpaceError, count_values, parse_grid, parse_range, unit_samples
 
 __all__ = ["SweepError", "MAX_POINTS", "count_points", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
@@ -191,13 +192,8 @@ def metric_row(metrics: dict, names: Sequence[str]) -> list[Any]:
 def _replace_with(path: Path, write) -> None:
     """``write(tmp)`` into ``path``'s temporary name (``.tmp``), then rename it into place; on an
     error the temporary file is removed (a full disk leaves no half-written file behind)."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
+    with replacing(path, path.with_name(path.name + ".tmp")) as tmp:
         write(tmp)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:

@@ -44,7 +44,6 @@ from __future__ import annotations
 import csv
 import datetime as _dt
 import math
-import os
 import hashlib
 import json
 import sys
@@ -54,6 +53,7 @@ from typing import Sequence, TextIO
 
 import numpy as np
 
+from ..atomic import replacing, write_atomic
 from .space import SpaceError, parse_range
 from .sweep import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK, SweepError
 
@@ -102,19 +102,13 @@ def score(members: Sequence[dict], objective: str = "worst_max_abs_ef", ey_weigh
 
 
 def _atomic_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    tmp.replace(path)
+    write_atomic(path, data, path.with_name(path.name + ".tmp"), fsync=True)
 
 
 def _write_history(path: Path, keys: list[str], names: list[str], history: list[dict]) -> None:
     header = ["evaluation", "batch", *keys, "objective", "status", *(f"{n}:max_abs_ef" for n in names),
               *(f"{n}:rms_ef" for n in names), *(f"{n}:status" for n in names)]
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
+    with replacing(path, path.with_name(path.name + ".tmp")) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for h in history:
@@ -125,7 +119,6 @@ def _write_history(path: Path, keys: list[str], names: list[str], history: list[
             w.writerow([h["evaluation"], h["batch"], *(repr(h["values"][k]) for k in keys), repr(h["objective"]),
                         h["status"], *(cell(mem[n].get("max_abs_ef")) for n in names),
                         *(cell(mem[n].get("rms_ef")) for n in names), *(mem[n].get("status") for n in names)])
-    tmp.replace(path)
 
 
 # --------------------------------------------------------------------------- checkpoint
