@@ -25,6 +25,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from ..control.controller import MEASUREMENT_NAMES
+from .units import same_unit, unit_of
 
 __all__ = ["FMUPlant", "PlantError", "select_interface", "interface_options", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
            "CONTRACT_OUTPUTS", "OPTIONAL_OUTPUTS", "ENVIRONMENT_PREFIXES"]
@@ -76,12 +77,6 @@ _INT_TYPES = {2: ("Integer",), 3: ("Int8", "UInt8", "Int16", "UInt16", "Int32", 
                                    "UInt64")}
 _FLOAT_TYPES = {2: ("Real",), 3: ("Float64", "Float32")}
 _INDEXED = re.compile(r"(.+)\[([0-9]+)\]\Z")
-_SI = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-#: SI exponents of the contract's units, to accept an FMU's differently named unit with the
-#: same base unit (factor 1, offset 0), e.g. "Nm" for "N.m".
-_CONTRACT_SI = {"N.m": {"kg": 1, "m": 2, "s": -2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
-                "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "N": {"kg": 1, "m": 1, "s": -2},
-                "N/m": {"kg": 1, "s": -2}}
 
 
 class PlantError(RuntimeError):
@@ -395,25 +390,6 @@ class FMUPlant:
         conv = "" if (factor, offset) == (1.0, 0.0) else f" (factor {factor:g}, offset {offset:g})"
         return f"{c.name} -> {name!r}{conv}"
 
-    def _unit_of(self, v) -> str | None:
-        unit = getattr(v, "unit", None)
-        if unit is None and getattr(v, "declaredType", None) is not None:
-            unit = getattr(v.declaredType, "unit", None)
-        return unit
-
-    def _same_unit(self, have: str, want: str) -> bool:
-        """Equal names, or the FMU's unit has the contract unit's SI exponents, factor 1, offset 0."""
-        if have == want:
-            return True
-        u = self._units.get(have)
-        if u is None or u.baseUnit is None:
-            return False
-        b = u.baseUnit
-        if float(b.factor) != 1.0 or float(b.offset) != 0.0:
-            return False
-        si = _CONTRACT_SI[want]
-        return all(int(getattr(b, k)) == si.get(k, 0) for k in _SI)
-
     def _check_contract(self) -> list[str]:
         real = _REAL[self.fmi_version]
         problems = []
@@ -430,7 +406,7 @@ class FMUPlant:
                                     + ")")
                 continue
             have = f"{_a(v.type)} {v.causality}"
-            unit = self._unit_of(v)
+            unit = unit_of(v)
             if v.type != real or v.causality != c.causality:
                 problems.append(f"{what}: expected {want}, the FMU has {have}"
                                 + (f" [{unit}]" if unit else ""))
@@ -440,7 +416,7 @@ class FMUPlant:
             elif getattr(v, "dimensions", None):
                 problems.append(f"{what}: expected a scalar, the FMU's is an array")
             elif (unit is not None and (factor, offset) == (1.0, 0.0)
-                  and not self._same_unit(unit, c.unit)):
+                  and not same_unit(unit, c.unit, self._units)):
                 problems.append(f"{what}: expected unit {c.unit}, the FMU's is {unit} (give a factor "
                                 f"in [plant.variables] to convert)")
         return problems

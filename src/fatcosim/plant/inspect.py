@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
 from .fmu import (CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, FMUPlant, PlantError, interface_options,
-                  _CONTRACT_SI, _SI, read_plant_description)
+                  read_plant_description)
+from .units import unit_conversion, unit_of
 
 __all__ = ["inspect_fmu", "propose_mapping", "check_setup", "Inspection", "Proposal", "VariableRow", "PlantSetup", "Probe",
            "Verdict", "DEG", "KINEMATICS_TOL"]
@@ -407,31 +408,6 @@ def _table(header: list[str], rows: list[list[str]], max_width: int = 48) -> lis
 # --------------------------------------------------------------------------- the inspection
 
 
-def _unit_of(v) -> str | None:
-    unit = getattr(v, "unit", None)
-    if unit is None and getattr(v, "declaredType", None) is not None:
-        unit = getattr(v.declaredType, "unit", None)
-    return unit
-
-
-def _unit_conversion(unit: str | None, want: str, units: dict) -> tuple[float, float] | None:
-    """(factor, offset) that turn a value in ``unit`` into the contract's ``want``, when the
-    model description's unit definitions give it (FMI: base = factor * value + offset);
-    None when the unit is unknown or of another kind."""
-    if unit is None:
-        return None
-    if unit == want:
-        return 1.0, 0.0
-    u = units.get(unit)
-    if u is None or u.baseUnit is None:
-        return None
-    b = u.baseUnit
-    si = _CONTRACT_SI[want]
-    if not all(int(getattr(b, k)) == si.get(k, 0) for k in _SI):
-        return None
-    return float(b.factor), float(b.offset)
-
-
 def _describe(v) -> str:
     return f"{'an' if v.type[:1] in 'AEIOU' else 'a'} {v.type} {v.causality or ''}".rstrip()
 
@@ -497,9 +473,9 @@ def _propose(md, version: int) -> list[Proposal]:
                 p.uncertain.append("missing")
             continue
         v = by_name[p.fmu_name]
-        unit = _unit_of(v)
+        unit = unit_of(v)
         text = f"{v.description or ''} {unit or ''}"
-        conv = _unit_conversion(unit, c.unit, units)
+        conv = unit_conversion(unit, c.unit, units)
         if unit is not None and conv is None:
             p.uncertain.append("unit")
             p.notes.append(f"the FMU's unit {unit!r} is not convertible to {c.unit} from its "
@@ -570,7 +546,7 @@ def _propose_parameters(md) -> tuple[dict[str, str], str, list[str]]:
 
 def _row(v) -> VariableRow:
     start = "" if v.start is None else str(v.start)
-    return VariableRow(v.name, v.causality or "", v.variability or "", v.type, _unit_of(v) or "",
+    return VariableRow(v.name, v.causality or "", v.variability or "", v.type, unit_of(v) or "",
                        start, v.description or "")
 
 
