@@ -13,10 +13,14 @@ def forward_kinematics(q1: float, q2: float, l1: float, l2: float) -> tuple[floa
     return l1 * math.cos(q1) + l2 * math.cos(q12), l1 * math.sin(q1) + l2 * math.sin(q12)
 
 
-def jacobian(q1: float, q2: float, l1: float, l2: float) -> tuple[float, float, float, float]:
-    """J = d(x, y)/d(q1, q2), returned row-major as (J11, J12, J21, J22)."""
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+def jacobian(q1: float, q2: float, l1: float, l2: float, xp=math) -> tuple[float, float, float, float]:
+    """J = d(x, y)/d(q1, q2), returned row-major as (J11, J12, J21, J22).
+
+    ``xp`` gives ``sin`` and ``cos``: `math` for one sample (the controller), `numpy` for arrays of
+    joint angles (the recorded samples of a run, e.g. `fatcosim.studies.baselines.fx_from_torques`).
+    """
+    s1, c1 = xp.sin(q1), xp.cos(q1)
+    s12, c12 = xp.sin(q1 + q2), xp.cos(q1 + q2)
     return -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
 
 

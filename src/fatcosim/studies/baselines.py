@@ -35,6 +35,7 @@ from typing import Iterable, TextIO
 import numpy as np
 
 from ..atomic import write_atomic
+from ..control.control_law import jacobian
 
 __all__ = ["Block", "Variant", "STUDY", "SIGMAS", "LAW_LABELS", "plan", "run_metrics", "aggregate",
            "run_study", "noise_figure", "delay_figure", "baseline_section", "fx_from_torques"]
@@ -162,18 +163,11 @@ def plan(blocks: Iterable[Block] = STUDY, seeds: int | None = None) -> list[Poin
 
 def fx_from_torques(columns: dict, l1: float, l2: float) -> np.ndarray:
     """The x actuator force F_in,x from the recorded torques: tau = J^T F_in, F_in = J^-T tau."""
-    J11, J12, J21, J22 = _jacobian_arrays(np.asarray(columns["q1"]), np.asarray(columns["q2"]), l1, l2)
+    J11, J12, J21, J22 = jacobian(np.asarray(columns["q1"]), np.asarray(columns["q2"]), l1, l2, xp=np)
     t1, t2 = columns["tau1"], columns["tau2"]
     # J^T = [[J11, J21], [J12, J22]]; solve J^T F = tau for F_x
     det = J11 * J22 - J21 * J12
     return (J22 * t1 - J21 * t2) / det
-
-
-def _jacobian_arrays(q1, q2, l1, l2):
-    """control_law.jacobian on arrays (row-major J11, J12, J21, J22)."""
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
-    return -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
 
 
 def run_metrics(outcome, scenario) -> dict:
