@@ -32,8 +32,9 @@ import json, resource, sys
 from fatcosim.engine.batch import run_batch
 from fatcosim.engine.master import resolve_fmu
 from fatcosim.scenario.schema import load_scenario
+from fatcosim.studies.plots import run_figures
 s = load_scenario(sys.argv[1], [f"run.stop_time={sys.argv[2]}", f"run.step={sys.argv[3]}"], force=True)
-rc = run_batch([s], [resolve_fmu(s)], sys.argv[4])
+rc = run_batch([s], [resolve_fmu(s)], sys.argv[4], plots=run_figures)
 m = json.load(open(f"{sys.argv[4]}/{s.name}/metrics.json"))
 print(json.dumps({"rc": rc, "self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "child_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
@@ -45,9 +46,10 @@ import json, resource, sys
 from fatcosim.engine.master import run_scenario
 from fatcosim.engine.results import save_run
 from fatcosim.scenario.schema import load_scenario
+from fatcosim.studies.plots import run_figures
 s = load_scenario(sys.argv[1], [f"run.stop_time={sys.argv[2]}", f"run.step={sys.argv[3]}"], force=True)
 r = run_scenario(s)
-save_run(r, s, sys.argv[4])
+save_run(r, s, sys.argv[4], plots=run_figures)
 print(json.dumps({"rc": 0, "self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "child_mb": 0.0,
                   "status": r.metrics["status"], "samples": r.metrics["steps"] + 1, "wall_s": r.metrics["wall_s"]}))
 """

@@ -17,6 +17,7 @@ import pytest
 from fatcosim.studies import compare as cmp
 from fatcosim.cli import main
 from fatcosim.engine.results import read_csv, write_csv
+from fatcosim.studies.plots import run_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "tests" / "reference"
@@ -32,7 +33,7 @@ def _run(names, out: Path, fmu: Path, overrides=()) -> Path:
 
     for name in names:
         scenario = load_scenario(SCENARIOS / f"{name}.toml", overrides)
-        save_run(run_scenario(scenario, fmu=fmu), scenario, out)
+        save_run(run_scenario(scenario, fmu=fmu), scenario, out, plots=run_figures)
     return out
 
 

@@ -155,7 +155,7 @@ def test_plant_freed_and_files_removed_when_the_controller_raises(fmu, monkeypat
     monkeypatch.setattr(master, "FMUPlant", Spy)
     monkeypatch.setattr(ctl_class, "step", boom)
     with pytest.raises(RuntimeError, match="controller bug"):
-        run_scenario(s, fmu=fmu)
+        run_scenario(s, fmu=fmu, loop="python")  # the patched step runs in the Python loop
     plant = made[0]
     assert plant._fmu is None and plant._unzip is None
 
@@ -192,6 +192,6 @@ def test_bad_input_in_the_middle_is_reported_not_raised(fmu, monkeypatch):
         return (math.nan, tau[1]) if calls["n"] == 20 else tau
 
     monkeypatch.setattr(ctl_class, "step", nan_at_20)
-    r = run_scenario(s, fmu=fmu)
+    r = run_scenario(s, fmu=fmu, loop="python")  # the patched step runs in the Python loop
     assert not r.stable and r.metrics["reason"] == "non-finite torque command"
     assert r.metrics["t_fail"] == pytest.approx(0.019)

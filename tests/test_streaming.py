@@ -46,7 +46,7 @@ def test_derived_columns_equal_the_controllers_values(name, sets, plant_fmu, mon
     monkeypatch.setattr(master, "make_controller", spying)
     s = load_scenario(PAPER / f"{name}.toml", sets)
     chunks = []
-    info = master.run_stream(s, chunks.append, fmu=plant_fmu, chunk=97)
+    info = master.run_stream(s, chunks.append, fmu=plant_fmu, chunk=97, loop="python")  # the spy is Python
     assert info["reason"] is None and all(len(c) <= 97 for c in chunks)
     rows = np.concatenate(chunks)
     assert rows.shape == (s.run.n_steps + 1, len(MEASURED))

@@ -223,7 +223,9 @@ def _run_to_folder(s, fmu: Path, out: Path, plots: bool) -> SimulationResult:
 
     done: list = []
     messages = io.StringIO()
-    status = run_batch([s], [fmu], out, plots=plots, report=lambda m, folder: done.append((m, folder)),
+    from .studies.plots import run_figures
+
+    status = run_batch([s], [fmu], out, plots=run_figures if plots else None, report=lambda m, folder: done.append((m, folder)),
                        stream=messages)
     if not done:
         text = " ".join(messages.getvalue().split()).removeprefix("error: ")

@@ -191,13 +191,16 @@ def quiet_line(metrics: dict, folder: Path | None = None) -> str:
 
 
 def _cmd_build(args) -> int:
-    from .plant.build import BuildError, build_fmu, build_fmu3
+    from .plant.build import BuildError, build_fmu, build_fmu3, regenerate_reference
     try:
+        if args.regen_reference:
+            for path in regenerate_reference(cc=args.cc):
+                print(f"wrote {path}")
         paths = []
         if args.fmi in ("2", "both"):
-            paths.append(build_fmu(args.output, force=True, platform=args.platform))
+            paths.append(build_fmu(args.output, force=True, cc=args.cc, platform=args.platform))
         if args.fmi in ("3", "both"):
-            paths.append(build_fmu3(args.output if args.fmi == "3" else None, force=True,
+            paths.append(build_fmu3(args.output if args.fmi == "3" else None, force=True, cc=args.cc,
                                     platform=args.platform))
     except BuildError as exc:
         print(f"fatcosim build: {exc}", file=sys.stderr)
@@ -249,7 +252,8 @@ def _cmd_run(args) -> int:
     def report(metrics, folder):
         print(quiet_line(metrics, folder) if args.quiet else "\n".join(summary_lines(metrics, folder)), flush=True)
 
-    return run_batch(scenarios, fmus, args.out, plots=not args.no_plots,
+    from .studies.plots import run_figures
+    return run_batch(scenarios, fmus, args.out, plots=None if args.no_plots else run_figures,
                      progress=None if args.quiet else ProgressPrinter, report=report)
 
 
@@ -474,6 +478,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="binaries to pack: this machine's (default), a win64 DLL cross-compiled with "
                         "mingw-w64 (x86_64-w64-mingw32-gcc; Debian package gcc-mingw-w64-x86-64), or "
                         "all: both, side by side in one FMU")
+    b.add_argument("--cc", default=None, help="the C compiler (default $CC, cc, gcc)")
+    b.add_argument("--regen-reference", action="store_true",
+                   help="first rewrite the FMI cross-check input, reference result and ReadMe of plant_src/")
+    b.add_argument("--force", action="store_true",
+                   help="accepted for `python -m fatcosim.plant.build --force`; `fatcosim build` always builds")
     b.set_defaults(func=_cmd_build)
 
     r = sub.add_parser("run", help="run scenario files and write results and plots",

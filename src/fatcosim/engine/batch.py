@@ -63,12 +63,13 @@ def check_plants(scenarios, fmus) -> str | None:
     return None
 
 
-def run_batch(scenarios, fmus, out: str | Path, *, plots: bool = True,
+def run_batch(scenarios, fmus, out: str | Path, *, plots: Callable | None = None,
               progress: Callable[[str], Callable[[int, int], None] | None] | None = None,
               report: Callable[[dict, Path], None] | None = None, stream: TextIO | None = None) -> int:
     """Run ``scenarios`` (with their plant FMU paths ``fmus``) into ``out/<name>/``.
 
-    ``progress(name)`` gives the progress callback of a run (or None); ``report(metrics,
+    ``plots`` draws each run's figures (`fatcosim.studies.plots.run_figures`; None: none, as
+    ``--no-plots``). ``progress(name)`` gives the progress callback of a run (or None); ``report(metrics,
     folder)`` is called after each run. Returns the exit status: 0 every run complete,
     1 some run diverged, crashed, timed out or failed, 2 the output location is unusable
     (nothing ran), 130 / 143 stopped by SIGINT / SIGTERM (the run in progress saved and

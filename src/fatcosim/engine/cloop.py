@@ -93,36 +93,22 @@ def load_loop():
     return _run
 
 
-def _defined_in(f, cls, name: str) -> bool:
-    """True if function ``f`` is ``cls.name`` as its module defines it (not a replacement made
-    later, on the class or the object: a test or an experiment that patches a step must
-    reach the run through Python)."""
-    return (getattr(f, "__module__", None) == cls.__module__
-            and getattr(f, "__qualname__", None) == f"{cls.__name__}.{name}")
-
-
-def _bound(obj, attr: str):
-    return getattr(getattr(obj, attr, None), "__func__", None)
-
-
 def why_not(ctl, plant) -> str | None:
-    """Why this controller and plant must run the Python loop (None: the C loop can run them)."""
-    if (type(ctl) is not SensedController or not ctl.sensor.perfect
-            or not _defined_in(_bound(ctl, "step"), SensedController, "_step_perfect")):
+    """Why this controller and plant must run the Python loop (None: the C loop can run them).
+
+    Decided from the objects' types and settings only. A step replaced on a class or an object
+    (a test, an experiment) is not seen here: such a run asks for the Python loop itself
+    (``run_stream(..., loop="python")``)."""
+    if type(ctl) is not SensedController or not ctl.sensor.perfect:
         return "the force sensor is not perfect (its model is Python)"
     law = ctl.law
-    if (type(law) is not FastFATController
-            or not _defined_in(_bound(ctl, "_step"), FastFATController, "step")
-            or not _defined_in(_bound(law, "step"), FastFATController, "step")):
+    if type(law) is not FastFATController:
         return (f"controller.law {ctl.name!r} with implementation "
                 f"{getattr(law, 'implementation', 'reference')!r} has no C kernel")
     if law._given:
         return "a reference profile the kernel does not evaluate itself"
     if type(plant) is not FMUPlant or plant.interface != "cs":
         return "the plant is not a co-simulation FMU driven by FMUPlant"
-    step = _bound(plant, "step")
-    if not (_defined_in(step, FMUPlant, "_step2") or _defined_in(step, FMUPlant, "_step3")):
-        return "the plant's step is not FMUPlant's own"
     try:
         load_loop()
         load_kernel()

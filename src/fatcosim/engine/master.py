@@ -11,7 +11,6 @@ from typing import Callable
 import numpy as np
 
 from .. import __version__
-from ..control.controller import FATController  # noqa: F401  (tests patch master.FATController)
 from ..control.laws import LAWS
 from ..control.sensed import SensedController
 from ..control.sensor import ForceSensor

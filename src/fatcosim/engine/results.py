@@ -7,6 +7,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -235,13 +236,15 @@ def run_files() -> tuple[str, ...]:
 
 
 def finish_run(folder: str | Path, scenario, metrics: dict, log=(), *,
-               columns: dict[str, np.ndarray] | None = None, plots: bool = True) -> None:
+               columns: dict[str, np.ndarray] | None = None, plots: Callable | None = None) -> None:
     """Complete a run folder whose ``result.csv`` is written: scenario.toml, plant.log, the
     figures, and ``metrics.json`` last (a folder with metrics.json is complete).
 
-    ``columns`` are the samples for the figures; None reads them back from result.csv,
-    thinned. A figure that cannot be drawn is noted in ``metrics["plot_error"]``, never
-    fatal.
+    ``plots(folder, scenario, metrics, columns)`` draws the figures (the renderer is passed in
+    from above, `fatcosim.studies.plots.run_figures`: the engine draws nothing itself); None
+    draws none. ``columns`` are the samples for the figures; None reads them back from
+    result.csv, thinned. A figure that cannot be drawn is noted in ``metrics["plot_error"]``,
+    never fatal.
     """
     from ..scenario.schema import dumps_toml, scenario_to_dict
 
@@ -261,14 +264,7 @@ def finish_run(folder: str | Path, scenario, metrics: dict, log=(), *,
                 n = sum(1 for _ in open(folder / "result.csv")) - 1
                 columns = thin_csv(folder / "result.csv", n) if n > 0 else None
             if columns is not None and len(columns["time"]):
-                from ..studies.plots import force_figure, position_figure
-
-                status = metrics.get("status") or ("complete" if metrics.get("stable") else "stopped")
-                title = scenario.name + ("" if status == "complete" else f" ({status}: {metrics.get('reason')})")
-                force_figure(columns, title=title, t_eval=scenario.run.t_eval, metrics=metrics,
-                             path=folder / "force.png")
-                position_figure(columns, title=title, x_e_guess=scenario.controller.x_e_guess,
-                                path=folder / "position.png")
+                plots(folder, scenario, metrics, columns)
         except Exception as exc:  # a figure is not worth the run
             metrics = {**metrics, "plot_error": f"{type(exc).__name__}: {exc}"}
             for png in ("force.png", "position.png"):
@@ -276,13 +272,14 @@ def finish_run(folder: str | Path, scenario, metrics: dict, log=(), *,
     write_metrics(folder / "metrics.json", metrics)
 
 
-def save_run(result: RunResult, scenario, out_root: str | Path, *, plots: bool = True) -> Path:
+def save_run(result: RunResult, scenario, out_root: str | Path, *, plots: Callable | None = None) -> Path:
     """Write a run's folder ``out_root/<name>/``: result.csv, scenario.toml, plots, metrics.json.
 
     The folder is written under a temporary name, marked and renamed into place when
     complete (an earlier folder of that name is replaced whole when fatcosim wrote all of
     it, see `fatcosim.engine.outdir.check_replaceable`), whatever the run's outcome, so
-    a diverged run keeps its samples up to the failure. Returns the folder.
+    a diverged run keeps its samples up to the failure. ``plots``: the renderer of
+    :func:`finish_run` (None: no figures). Returns the folder.
     """
     from .outdir import StagedDir
 

@@ -10,7 +10,6 @@ Exchange; and, with ``--fmi 3`` or ``--fmi both``, the FMI 3.0 co-simulation FMU
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import shlex
@@ -525,35 +524,11 @@ def regenerate_reference(cc: str | None = None) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fatcosim.plant.build", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None, help=f"FMU path (default {DEFAULT_FMU})")
-    parser.add_argument("--force", action="store_true", help="build even if up to date")
-    parser.add_argument("--cc", default=None, help="C compiler (default $CC, cc, gcc)")
-    parser.add_argument("--regen-reference", action="store_true",
-                        help="rewrite the cross-check input, reference result and ReadMe")
-    parser.add_argument("--fmi", choices=("2", "3", "both"), default="2",
-                        help=f"FMI version: 2 ({DEFAULT_FMU.name}, default), 3 ({DEFAULT_FMU3.name}) "
-                             "or both (--out then names the FMI 2.0 one)")
-    parser.add_argument("--platform", choices=PLATFORMS, default="native",
-                        help="binaries to pack: this machine's (default), win64 (mingw-w64 cross "
-                             "compiler) or all")
-    args = parser.parse_args(argv)
-    try:
-        if args.regen_reference:
-            for path in regenerate_reference(cc=args.cc):
-                print(f"wrote {path}")
-        paths = []
-        if args.fmi in ("2", "both"):
-            paths.append(build_fmu(args.out, force=args.force, cc=args.cc, platform=args.platform))
-        if args.fmi in ("3", "both"):
-            paths.append(build_fmu3(args.out if args.fmi == "3" else None, force=args.force,
-                                    cc=args.cc, platform=args.platform))
-    except BuildError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    for path in paths:
-        print(path)
-    return 0
+    """``python -m fatcosim.plant.build [...]``: the same command as ``fatcosim build [...]``, with
+    its options and exit statuses (0 built, 2 bad arguments, 3 the build failed)."""
+    from ..cli import main as cli_main
+
+    return cli_main(["build", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

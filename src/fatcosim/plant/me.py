@@ -8,8 +8,8 @@
 Integrator: fmpy's CVode (SUNDIALS, BDF with a dense direct solver and root finding), the
 solver fmpy's own ``simulate_fmu`` uses for Model Exchange. It is chosen over scipy because it
 is compiled code with root finding on the event indicators, variable order for the stiff contact
-(k_e up to 1e5 N/m against a few grams), it comes with fmpy (no extra dependency; scipy is not a
-runtime dependency of fatcosim), and our results then agree with what a user gets from
+(k_e up to 1e5 N/m against a few grams), it comes with fmpy (which fatcosim needs anyway; scipy, a
+runtime dependency too for the pchip profiles and the tuner's sampling, is not used here), and our results then agree with what a user gets from
 ``fmpy.simulate_fmu(..., fmi_type="ModelExchange")``. Tolerances: relative ``rtol`` and absolute
 ``rtol * nominal`` per state (fmpy's rule; our plant's nominals are 1 rad and 1 rad/s).
 

@@ -4,8 +4,9 @@ The study of docs/baselines.md, run on the engine (:class:`fatcosim.engine.tasks
 It is a list of *blocks* (:data:`STUDY`); each block is one sweep in the sense of
 ``fatcosim sweep``: base scenario files (``scenarios/baselines/<case>__<law>.toml``)
 times a Cartesian grid of dotted-key overrides times replicate seeds. A block
-therefore maps one to one onto a sweep specification (files, axes, seeds) and can
-be handed to the sweep driver once it exists; see docs/baselines.md.
+therefore maps one to one onto a sweep specification (files, axes, seeds); the sweep
+driver exists (`fatcosim.studies.sweep`), but this study still runs its blocks on the engine
+itself (one study driver for both is issue 20's item 2); see docs/baselines.md.
 
 Seeds. Every run with ``sensor.noise > 0`` gets the seed ``crc32("<case>|<noise>|<r>")``
 of its case, noise level and replicate r, the same for every law and for the

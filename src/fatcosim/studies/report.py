@@ -125,6 +125,7 @@ def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None, 
     figures from at most about ``max_rows`` samples (default :data:`FIGURE_ROWS`)."""
     from ..engine.outdir import StagedDir
     from ..engine.results import finish_run, thin_columns, write_csv
+    from .plots import run_figures
 
     staged = StagedDir(runs_root, scenario.name, "run")
     cols = outcome.columns
@@ -132,7 +133,7 @@ def _write_run(runs_root: Path, scenario, outcome, max_rows: int | None = None, 
     try:
         if cols is not None:
             write_csv(staged.path / "result.csv", cols)  # decimated on the worker already
-        finish_run(staged.path, scenario, outcome.metrics, outcome.log, plots=has_csv and plots,
+        finish_run(staged.path, scenario, outcome.metrics, outcome.log, plots=run_figures if has_csv and plots else None,
                    columns=thin_columns(cols, max_rows or FIGURE_ROWS) if has_csv else cols)
         staged.commit()
     finally:

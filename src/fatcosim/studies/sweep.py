@@ -504,7 +504,9 @@ def _save_member(outcome, spec, owned, root: str, plots: bool) -> None:
     folder = owned.folder / rel
     folder.mkdir(parents=True, exist_ok=True)
     write_csv(folder / "result.csv", outcome.columns, every=spec.scenario.run.output_every)
-    finish_run(folder, spec.scenario, outcome.metrics, outcome.log, columns=outcome.columns, plots=plots)
+    from .plots import run_figures
+    finish_run(folder, spec.scenario, outcome.metrics, outcome.log, columns=outcome.columns,
+               plots=run_figures if plots else None)
 
 
 def _trace_figures(owned, rows, axes, scen_names, specs) -> list[str]:
