@@ -36,14 +36,14 @@ from ..control.sensed import SensedController
 from ..plant.fmu import FMUPlant
 from .derived import MEASURED
 from .ring import SampleRing
+# FatLoop.stop's codes (fat_loop.h): one table, in engine/stops.py
+from .stops import END, FMI, FMI3_STOPPED, FORCE, OUTPUT_NONFINITE, POSITION, RUNNING, TORQUE, TORQUE_NONFINITE, stop_reason  # noqa: F401
 
 __all__ = ["CLoop", "LoopUnavailable", "why_not", "load_loop"]
 
 _D, _I, _L, _B = ctypes.c_double, ctypes.c_int32, ctypes.c_int64, ctypes.c_bool
 _V = ctypes.c_void_p
 
-# FatLoop.stop (fat_loop.h)
-RUNNING, END, OUTPUT_NONFINITE, FORCE, TORQUE_NONFINITE, TORQUE, POSITION, FMI, FMI3_STOPPED = range(9)
 
 
 class LoopUnavailable(RuntimeError):
@@ -212,18 +212,10 @@ class CLoop:
         """
         L, law, plant = self.state, self.law, self.plant
         m = plant.y
-        if stop == OUTPUT_NONFINITE:
+        if stop in (OUTPUT_NONFINITE, FORCE, TORQUE_NONFINITE, TORQUE, POSITION):
             bad = [name for name, v in zip(plant.output_names, m) if not math.isfinite(v)]
-            return f"non-finite plant output {', '.join(bad)}"
-        if stop == FORCE:
-            return f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {L.max_f:g} N"
-        if stop == TORQUE_NONFINITE:
-            return "non-finite torque command"
-        if stop == TORQUE:
-            return (f"torque command ({law.tau1:.4g}, {law.tau2:.4g}) N m exceeds "
-                    f"run.max_torque = {L.max_tau:g} N m")
-        if stop == POSITION:
-            return f"position error exceeds run.max_position_error = {L.max_pos:g} m"
+            return stop_reason(stop, bad_outputs=bad, f_e=m[8], tau=(law.tau1, law.tau2), max_force=L.max_f,
+                               max_torque=L.max_tau, max_position_error=L.max_pos)
         if stop == FMI:
             plant._check(L.fmi_status, plant._names[L.fmi_function])
         if stop == FMI3_STOPPED:

@@ -18,6 +18,7 @@ from ..control.fast import FAST_LAWS
 from ..plant.fmu import FMUPlant, PlantError, interface_options
 from .derived import MEASURED
 from .results import RunResult
+from .stops import FORCE, OUTPUT_NONFINITE, POSITION, TORQUE, TORQUE_NONFINITE, stop_reason
 from ..scenario.schema import Scenario, env_parameters
 
 __all__ = ["run_scenario", "run_stream", "run_metrics", "implausible", "resolve_fmu", "make_controller", "CHUNK"]
@@ -379,20 +380,17 @@ def _python_loop(ctl, plant, y, t0, h, N, limits, sink, progress, chunk, state, 
         if not isfinite(sum(m)):  # nan and inf propagate through the sum (and a sum can overflow)
             bad = [name for name, v in zip(names, m) if not isfinite(v)]
             if bad:
-                reason = f"non-finite plant output {', '.join(bad)}"
+                reason = stop_reason(OUTPUT_NONFINITE, bad_outputs=bad)
         if reason is None and not -max_f <= m[8] <= max_f:
-            reason = f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {max_f:g} N"
+            reason = stop_reason(FORCE, f_e=m[8], max_force=max_f)
         tau1 = tau2 = nan
         if reason is None:
             tau1, tau2 = ctl.step(t, m)
             if not (-max_tau <= tau1 <= max_tau and -max_tau <= tau2 <= max_tau):
-                if not (isfinite(tau1) and isfinite(tau2)):
-                    reason = "non-finite torque command"
-                else:
-                    reason = (f"torque command ({tau1:.4g}, {tau2:.4g}) N m exceeds "
-                              f"run.max_torque = {max_tau:g} N m")
+                reason = (stop_reason(TORQUE, tau=(tau1, tau2), max_torque=max_tau)
+                          if isfinite(tau1) and isfinite(tau2) else stop_reason(TORQUE_NONFINITE))
             elif abs(m[5] - law.y_d) > max_pos or (not law.contact and abs(m[4] - law.x_d) > max_pos):
-                reason = f"position error exceeds run.max_position_error = {max_pos:g} m"
+                reason = stop_reason(POSITION, max_position_error=max_pos)
         x_e = m[ix_e] if ix_e is not None else nan
         k_e = m[ik_e] if ik_e is not None else nan
         contact = law.contact
