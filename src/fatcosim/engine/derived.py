@@ -20,7 +20,6 @@ controller's own values to 1e-12).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -39,41 +38,12 @@ _M = {name: i for i, name in enumerate(MEASURED)}
 
 
 def profile_values(p: Profile | Quintic, t: np.ndarray) -> np.ndarray:
-    """p(t) over an array of times (the value of ``p.eval``, vectorised term by term)."""
+    """p(t) over an array of times: ``p.values(t)`` (`fatcosim.scenario.profiles.Profile.values`), or
+    ``p.value`` time by time for a profile object without it."""
     t = np.asarray(t, dtype=float)
-    if isinstance(p, Quintic):
-        s = np.clip((t - p.t0) / (p.t1 - p.t0), 0.0, 1.0)
-        s2 = s * s
-        return p.v0 + (p.v1 - p.v0) * (s2 * s * (10.0 - 15.0 * s + 6.0 * s2))
-    if not all(hasattr(p, a) for a in ("_ends", "_times", "_coef", "_cubic", "_waves", "_chirp")):
-        return np.fromiter((p.value(x) for x in t), dtype=float, count=t.size)  # an unknown profile
-    ends = p._ends
-    if ends is None:
-        v = np.zeros_like(t)
-    else:
-        # the table: row i with t[i] <= t < t[i+1] (right-continuous at a jump), held outside
-        times = np.frombuffer(p._times, dtype=float)
-        coef = np.frombuffer(p._coef, dtype=float).reshape(-1, 4)
-        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
-        s = t - times[i]
-        c = coef[i]
-        if p._cubic:
-            s2 = s * s
-            v = c[:, 0] + c[:, 1] * s + c[:, 2] * s2 + c[:, 3] * (s2 * s)
-        else:
-            v = c[:, 0] + c[:, 1] * s
-        v = np.where(t >= ends[1], ends[3], np.where(t < ends[0], ends[2], v))
-    v = v + p.offset
-    if p._waves:
-        on = t >= p.start
-        for amp, w, _, _, phase in p._waves:
-            v = v + np.where(on, amp * np.sin(w * (t - phase)), 0.0)
-    if p._chirp is not None:
-        amp, f0, rate, t0 = p._chirp
-        s = t - t0
-        phi = (2.0 * math.pi) * (f0 * s + 0.5 * rate * s * s)
-        v = v + np.where(t >= t0, amp * np.sin(phi), 0.0)
-    return v
+    if hasattr(p, "values"):
+        return p.values(t)
+    return np.fromiter((p.value(x) for x in t), dtype=float, count=t.size)
 
 
 def derive(rows: np.ndarray, references, measured: tuple[str, ...] = MEASURED) -> dict[str, np.ndarray]:

@@ -329,6 +329,41 @@ class Profile:
         """p(t) alone."""
         return self.eval(t)[0]
 
+    def values(self, t):
+        """p(t) over an array of times: the value of :meth:`eval`, vectorised term by term in numpy
+        (the derived columns of a run's samples, `fatcosim.engine.derived`); equal to it to a few
+        ulps (numpy's and math's sin differ there)."""
+        import numpy as np
+
+        t = np.asarray(t, dtype=float)
+        ends = self._ends
+        if ends is None:
+            v = np.zeros_like(t)
+        else:
+            # the table: row i with t[i] <= t < t[i+1] (right-continuous at a jump), held outside
+            times = np.frombuffer(self._times, dtype=float)
+            coef = np.frombuffer(self._coef, dtype=float).reshape(-1, 4)
+            i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
+            s = t - times[i]
+            c = coef[i]
+            if self._cubic:
+                s2 = s * s
+                v = c[:, 0] + c[:, 1] * s + c[:, 2] * s2 + c[:, 3] * (s2 * s)
+            else:
+                v = c[:, 0] + c[:, 1] * s
+            v = np.where(t >= ends[1], ends[3], np.where(t < ends[0], ends[2], v))
+        v = v + self.offset
+        if self._waves:
+            on = t >= self.start
+            for amp, w, _, _, phase in self._waves:
+                v = v + np.where(on, amp * np.sin(w * (t - phase)), 0.0)
+        if self._chirp is not None:
+            amp, f0, rate, t0 = self._chirp
+            s = t - t0
+            phi = (2.0 * math.pi) * (f0 * s + 0.5 * rate * s * s)
+            v = v + np.where(t >= t0, amp * np.sin(phi), 0.0)
+        return v
+
     @property
     def needs_table_file(self) -> bool:
         """True when the plant must get this table as a file (too long for the scalar
@@ -375,3 +410,11 @@ class Quintic:
     def value(self, t: float) -> float:
         """p(t) alone."""
         return self.eval(t)[0]
+
+    def values(self, t):
+        """p(t) over an array of times (the value of :meth:`eval`, in numpy)."""
+        import numpy as np
+
+        s = np.clip((np.asarray(t, dtype=float) - self.t0) / (self.t1 - self.t0), 0.0, 1.0)
+        s2 = s * s
+        return self.v0 + (self.v1 - self.v0) * (s2 * s * (10.0 - 15.0 * s + 6.0 * s2))
