@@ -150,3 +150,33 @@ def test_b_d_at_the_critical_damping_is_accepted():
     s = load_scenario(PAPER / "4.1_ke40k.toml", ["controller.K_d=[2500, 2500]", "controller.B_d=[100, 100]"])
     assert s.controller.B_d == (100.0, 100.0)
     assert math.isclose(2 * math.sqrt(s.controller.M_d[0] * s.controller.K_d[0]), 100.0)
+
+
+def test_the_metrics_do_not_depend_on_how_the_chunks_arrive():
+    """The plant's process hands rows over in chunks whose sizes depend on timing; the RMS sums are
+    taken over whole BATCH blocks counted from the first sample, so every chunking gives the same
+    figures to the last bit (before, 4.x_nosigma_nb3's rms_ef took two values an ulp apart)."""
+    from fatcosim.engine.stream import BATCH, Recorder
+
+    s = load_scenario(PAPER / "4.1_ke40k.toml")
+    rng = np.random.default_rng(3)
+    n = 3 * BATCH + 123
+    rows = rng.normal(size=(n, len(MEASURED)))
+    rows[:, MEASURED.index("time")] = s.run.t_eval + 1e-3 * np.arange(n)
+    rows[:, MEASURED.index("contact")] = 1.0
+    # magnitudes from 1e-6 to 1e6: a sum of their squares depends on how it is split
+    for c in ("f_e", "y"):
+        rows[:, MEASURED.index(c)] *= 10.0 ** rng.uniform(-6, 6, n)
+    results = []
+    for sizes in ([1000], [BATCH], [1], [4097, 5, 300], list(rng.integers(1, 3000, 50))):
+        rec = Recorder(s)
+        i = k = 0
+        while i < n:
+            step = int(sizes[k % len(sizes)])
+            rec.add(rows[i:i + step])
+            i += step
+            k += 1
+        rec.finish()
+        results.append(rec.metrics.result())
+    assert all(r == results[0] for r in results[1:]), results
+    assert results[0]["n_eval"] == n

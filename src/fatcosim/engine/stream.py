@@ -208,16 +208,30 @@ class Recorder:
         self._last = _table(rows[-1:], {name: cols[name][-1:] for name in DERIVED}) if last else None
         self._emit(keep)
 
-    def _process(self) -> None:
-        """Write what is waiting, then account the batch: metrics and checks over all its rows."""
+    def _process(self, last: bool = False) -> None:
+        """Write what is waiting, then account it: metrics and checks over whole batches of
+        :data:`BATCH` rows counted from the run's first sample (the rest waits for the next call,
+        or is accounted as it is when ``last``). The sums of the RMS values are then taken over
+        the same blocks however the chunks arrived, so the figures are the same to the last bit
+        from run to run (the chunks' sizes depend on the timing of the plant's process)."""
         self._write_ahead()
         if not self._derived:
             return
-        parts, self._derived, self._n_pending = self._derived, [], 0
+        parts, self._derived = self._derived, []
         cols = parts[0] if len(parts) == 1 else {k: np.concatenate([c[k] for c in parts]) for k in parts[0]}
-        self.metrics.update(cols)
-        for obs in self.observers:
-            obs.update(cols)
+        n = len(cols["time"])
+        keep = n if last else n - n % BATCH
+        if keep < n:  # the rows after the last whole batch wait
+            self._derived = [{k: v[keep:] for k, v in cols.items()}]
+            cols = {k: v[:keep] for k, v in cols.items()}
+        self._n_pending = n - keep
+        if not keep:
+            return
+        for i in range(0, keep, BATCH):
+            block = {k: v[i:i + BATCH] for k, v in cols.items()}
+            self.metrics.update(block)
+            for obs in self.observers:
+                obs.update(block)
 
     def _emit(self, table: np.ndarray) -> None:
         if not len(table):
@@ -232,7 +246,7 @@ class Recorder:
     def finish(self) -> None:
         """Process the rows still waiting and write the last sample if decimation skipped it
         (call once, at the end, before reading the metrics, checks or columns)."""
-        self._process()
+        self._process(last=True)
         if self._last is not None:
             self._emit(self._last)
             self._last = None
