@@ -225,12 +225,18 @@ def test_compiler_errors_raise_build_error_with_stderr(tmp_path):
         build_fmu(tmp_path / "x.fmu", force=True, cc="no-such-compiler-here")
 
 
-def test_python_m_build(tmp_path):
+def test_python_m_build_is_fatcosim_build(tmp_path):
+    """One build command: the module's is `fatcosim build`, its output and exit statuses (3: failed)."""
     out = tmp_path / "cli.fmu"
     proc = subprocess.run([sys.executable, "-m", "fatcosim.plant.build", "--out", str(out), "--force"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == str(out) and out.is_file()
+    assert proc.stdout.strip() == f"built {out}" and out.is_file()
+    bad = subprocess.run([sys.executable, "-m", "fatcosim.plant.build", "--out", str(tmp_path / "x.fmu"),
+                          "--cc", "no-such-compiler"], capture_output=True, text=True)
+    assert bad.returncode == 3 and "no-such-compiler" in bad.stderr and not (tmp_path / "x.fmu").exists()
+    assert subprocess.run([sys.executable, "-m", "fatcosim.plant.build", "--no-such-option"],
+                          capture_output=True, text=True).returncode == 2
 
 
 def test_read_opt_uses_fmpys_checks(tmp_path):
