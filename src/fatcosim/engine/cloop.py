@@ -36,14 +36,14 @@ from ..control.sensed import SensedController
 from ..plant.fmu import FMUPlant
 from .derived import MEASURED
 from .ring import SampleRing
+# FatLoop.stop's codes (fat_loop.h): one table, in engine/stops.py
+from .stops import END, FMI, FMI3_STOPPED, FORCE, OUTPUT_NONFINITE, POSITION, RUNNING, TORQUE, TORQUE_NONFINITE, stop_reason  # noqa: F401
 
 __all__ = ["CLoop", "LoopUnavailable", "why_not", "load_loop"]
 
 _D, _I, _L, _B = ctypes.c_double, ctypes.c_int32, ctypes.c_int64, ctypes.c_bool
 _V = ctypes.c_void_p
 
-# FatLoop.stop (fat_loop.h)
-RUNNING, END, OUTPUT_NONFINITE, FORCE, TORQUE_NONFINITE, TORQUE, POSITION, FMI, FMI3_STOPPED = range(9)
 
 
 class LoopUnavailable(RuntimeError):
@@ -94,36 +94,22 @@ def load_loop():
     return _run
 
 
-def _defined_in(f, cls, name: str) -> bool:
-    """True if function ``f`` is ``cls.name`` as its module defines it (not a replacement made
-    later, on the class or the object: a test or an experiment that patches a step must
-    reach the run through Python)."""
-    return (getattr(f, "__module__", None) == cls.__module__
-            and getattr(f, "__qualname__", None) == f"{cls.__name__}.{name}")
-
-
-def _bound(obj, attr: str):
-    return getattr(getattr(obj, attr, None), "__func__", None)
-
-
 def why_not(ctl, plant) -> str | None:
-    """Why this controller and plant must run the Python loop (None: the C loop can run them)."""
-    if (type(ctl) is not SensedController or not ctl.sensor.perfect
-            or not _defined_in(_bound(ctl, "step"), SensedController, "_step_perfect")):
+    """Why this controller and plant must run the Python loop (None: the C loop can run them).
+
+    Decided from the objects' types and settings only. A step replaced on a class or an object
+    (a test, an experiment) is not seen here: such a run asks for the Python loop itself
+    (``run_stream(..., loop="python")``)."""
+    if type(ctl) is not SensedController or not ctl.sensor.perfect:
         return "the force sensor is not perfect (its model is Python)"
     law = ctl.law
-    if (type(law) is not FastFATController
-            or not _defined_in(_bound(ctl, "_step"), FastFATController, "step")
-            or not _defined_in(_bound(law, "step"), FastFATController, "step")):
+    if type(law) is not FastFATController:
         return (f"controller.law {ctl.name!r} with implementation "
                 f"{getattr(law, 'implementation', 'reference')!r} has no C kernel")
     if law._given:
         return "a reference profile the kernel does not evaluate itself"
     if type(plant) is not FMUPlant or plant.interface != "cs":
         return "the plant is not a co-simulation FMU driven by FMUPlant"
-    step = _bound(plant, "step")
-    if not (_defined_in(step, FMUPlant, "_step2") or _defined_in(step, FMUPlant, "_step3")):
-        return "the plant's step is not FMUPlant's own"
     try:
         load_loop()
         load_kernel()
@@ -231,18 +217,10 @@ class CLoop:
         """
         L, law, plant = self.state, self.law, self.plant
         m = plant.y
-        if stop == OUTPUT_NONFINITE:
+        if stop in (OUTPUT_NONFINITE, FORCE, TORQUE_NONFINITE, TORQUE, POSITION):
             bad = [name for name, v in zip(plant.output_names, m) if not math.isfinite(v)]
-            return f"non-finite plant output {', '.join(bad)}"
-        if stop == FORCE:
-            return f"|f_e| = {abs(m[8]):.4g} N exceeds run.max_force = {L.max_f:g} N"
-        if stop == TORQUE_NONFINITE:
-            return "non-finite torque command"
-        if stop == TORQUE:
-            return (f"torque command ({law.tau1:.4g}, {law.tau2:.4g}) N m exceeds "
-                    f"run.max_torque = {L.max_tau:g} N m")
-        if stop == POSITION:
-            return f"position error exceeds run.max_position_error = {L.max_pos:g} m"
+            return stop_reason(stop, bad_outputs=bad, f_e=m[8], tau=(law.tau1, law.tau2), max_force=L.max_f,
+                               max_torque=L.max_tau, max_position_error=L.max_pos)
         if stop == FMI:
             plant._check(L.fmi_status, plant._names[L.fmi_function])
         if stop == FMI3_STOPPED:

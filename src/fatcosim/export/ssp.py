@@ -168,8 +168,7 @@ def write_ssp(scenario: Scenario, out: str | Path, *, platform: str = "native") 
     fatcosim.plant.build.BuildError
         A build failed.
     """
-    import os
-
+    from ..atomic import replacing
     from ..engine.master import resolve_fmu
 
     plant_values = plant_parameters(scenario)
@@ -185,17 +184,10 @@ def write_ssp(scenario: Scenario, out: str | Path, *, platform: str = "native") 
                                                             **{n: ints[n] for n in INTEGERS}}).encode(),
         }
         out.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
-        os.close(fd)
-        partial = Path(name)
-        try:
+        with replacing(out, mode=0o644) as partial:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
                 for arcname, data in members.items():
                     zf.writestr(arcname, data)
                 zf.write(plant_fmu, f"resources/{plant_fmu.name}")
                 zf.write(ctl, f"resources/{MODEL_IDENTIFIER}.fmu")
-            os.chmod(partial, 0o644)
-            os.replace(partial, out)
-        finally:
-            partial.unlink(missing_ok=True)
     return out

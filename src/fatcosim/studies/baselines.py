@@ -4,8 +4,9 @@ The study of docs/baselines.md, run on the engine (:class:`fatcosim.engine.tasks
 It is a list of *blocks* (:data:`STUDY`); each block is one sweep in the sense of
 ``fatcosim sweep``: base scenario files (``scenarios/baselines/<case>__<law>.toml``)
 times a Cartesian grid of dotted-key overrides times replicate seeds. A block
-therefore maps one to one onto a sweep specification (files, axes, seeds) and can
-be handed to the sweep driver once it exists; see docs/baselines.md.
+therefore maps one to one onto a sweep specification (files, axes, seeds); the sweep
+driver exists (`fatcosim.studies.sweep`), but this study still runs its blocks on the engine
+itself (one study driver for both is issue 20's item 2); see docs/baselines.md.
 
 Seeds. Every run with ``sensor.noise > 0`` gets the seed ``crc32("<case>|<noise>|<r>")``
 of its case, noise level and replicate r, the same for every law and for the
@@ -25,7 +26,6 @@ import csv
 import itertools
 import json
 import math
-import os
 import sys
 import time
 import zlib
@@ -34,6 +34,9 @@ from pathlib import Path
 from typing import Iterable, TextIO
 
 import numpy as np
+
+from ..atomic import write_atomic
+from ..control.control_law import jacobian
 
 __all__ = ["Block", "Variant", "STUDY", "SIGMAS", "LAW_LABELS", "plan", "run_metrics", "aggregate",
            "run_study", "noise_figure", "delay_figure", "baseline_section", "fx_from_torques"]
@@ -161,18 +164,11 @@ def plan(blocks: Iterable[Block] = STUDY, seeds: int | None = None) -> list[Poin
 
 def fx_from_torques(columns: dict, l1: float, l2: float) -> np.ndarray:
     """The x actuator force F_in,x from the recorded torques: tau = J^T F_in, F_in = J^-T tau."""
-    J11, J12, J21, J22 = _jacobian_arrays(np.asarray(columns["q1"]), np.asarray(columns["q2"]), l1, l2)
+    J11, J12, J21, J22 = jacobian(np.asarray(columns["q1"]), np.asarray(columns["q2"]), l1, l2, xp=np)
     t1, t2 = columns["tau1"], columns["tau2"]
     # J^T = [[J11, J21], [J12, J22]]; solve J^T F = tau for F_x
     det = J11 * J22 - J21 * J12
     return (J22 * t1 - J21 * t2) / det
-
-
-def _jacobian_arrays(q1, q2, l1, l2):
-    """control_law.jacobian on arrays (row-major J11, J12, J21, J22)."""
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
-    return -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
 
 
 def run_metrics(outcome, scenario) -> dict:
@@ -624,9 +620,8 @@ def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler,
                "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(directory),
                "blocks": [b.name for b in chosen], "figures": figures, "aggregates": aggs,
                "wall_s": time.perf_counter() - t0}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=1, default=str) + "\n")
-    os.replace(tmp, summary_path)  # last: its "complete" flag says the folder is whole
+    # last: its "complete" flag says the folder is whole
+    write_atomic(summary_path, json.dumps(summary, indent=1, default=str) + "\n", out / "summary.json.tmp")
     print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
           file=stream)
     return stop.exit_status or (1 if n_failed else 0)
