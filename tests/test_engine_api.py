@@ -46,8 +46,9 @@ def test_the_dask_start_is_shown():
     from fatcosim.engine.tasks import Engine
 
     buf = io.StringIO()
-    with Engine(jobs=1, scheduler=None, stream=buf):
-        pass
+    with Engine(jobs=1, scheduler=None, stream=buf) as engine:
+        assert buf.getvalue() == ""  # issue 24: the local cluster starts only when runs need it
+        engine.start()
     lines = buf.getvalue().splitlines()
     assert lines[0] == "starting a local Dask cluster of 1 worker process(es) ..."
     assert re.fullmatch(r"\.\.\. Dask up in \d+\.\d s", lines[1])
@@ -55,3 +56,29 @@ def test_the_dask_start_is_shown():
     with Engine(scheduler="inline", stream=None):
         pass
     assert quiet.getvalue() == ""
+
+
+def test_a_few_runs_start_no_cluster_and_give_the_clusters_results(plant_fmu, monkeypatch):
+    """Issue 24: up to LOCAL_RUNS runs go to the engine's own plant children (no Dask); more start
+    the local cluster. Both give the same metrics and samples, bit for bit."""
+    import fatcosim.engine.tasks as tasks
+
+    specs = [RunSpec(load_scenario(SCEN, [f"plant.fmu={plant_fmu}", "run.stop_time=0.3", f"controller.k_f={k}"]),
+                     f"k{k}") for k in (20, 30, 40)]
+    assert len(specs) <= tasks.LOCAL_RUNS
+    with Engine(jobs=2) as engine:
+        local = {o.label: o for o in engine.run_many(specs)}
+        again = {o.label: o for o in engine.run_many(specs)}  # the same children, warm, FMUs reset
+        assert engine.client is None and engine.info == {"engine": "local", "scheduler": None, "workers": 2,
+                                                         "local_cluster": False}
+    monkeypatch.setattr(tasks, "LOCAL_RUNS", 2)  # three runs: more than the rule allows
+    with Engine(jobs=2) as engine:
+        dask = {o.label: o for o in engine.run_many(specs)}
+        assert engine.info["engine"] == "dask" and engine.info["local_cluster"] is True
+    assert sorted(local) == sorted(dask) == sorted(again) == [s.key for s in specs]
+    for k in local:
+        assert local[k].status == dask[k].status == "complete"
+        for name, col in local[k].columns.items():
+            assert col.tobytes() == dask[k].columns[name].tobytes() == again[k].columns[name].tobytes(), (k, name)
+        assert local[k].metrics["max_abs_ef"] == dask[k].metrics["max_abs_ef"]
+    assert len({local[k].metrics["max_abs_ef"] for k in local}) == 3  # three different runs

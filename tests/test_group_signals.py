@@ -65,7 +65,7 @@ def _plant_children(pid: int) -> list:
     out = []
     for p in procs:
         try:
-            if "fatcosim.engine.child" in " ".join(p.cmdline()):
+            if p.name() == "fatcosim-plant" or "fatcosim.engine.child" in " ".join(p.cmdline()):
                 out.append(p)
         except psutil.Error:
             pass

@@ -43,7 +43,8 @@ EXPECTED = {
 
 def _children() -> list:
     me = psutil.Process()
-    return [p for p in me.children(recursive=True) if "fatcosim.engine.child" in " ".join(p.cmdline())]
+    return [p for p in me.children(recursive=True)
+            if p.name() == "fatcosim-plant" or "fatcosim.engine.child" in " ".join(p.cmdline())]
 
 
 def _fault_file(tmp_path, kind, fmu) -> Path:

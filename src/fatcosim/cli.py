@@ -447,7 +447,22 @@ def _cmd_compare(args) -> int:
     return EXIT_OK if report.ok else EXIT_FAILED
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``fatcosim`` argument parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        The subcommand about to be parsed (`main` passes it): the help texts that need the
+        numerical modules (``compare``'s rules, ``baselines``' laws and blocks, which import
+        numpy) are built only for that subcommand, so that ``fatcosim run`` does not import
+        them to parse its options (issue 24). None (the default) builds every text.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    full = command is None
     parser = argparse.ArgumentParser(
         prog="fatcosim",
         description="FAT adaptive force-tracking impedance control (Azlan, Yamaura, Suwarno) "
@@ -593,7 +608,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="where to write the copy (made if needed; default: .)")
     scp.set_defaults(func=_cmd_scenarios_copy)
 
-    from .studies.compare import IMAGE_TOL, RULES_TEXT
+    if full or command == "compare":
+        from .studies.compare import IMAGE_TOL, RULES_TEXT
+    else:  # not shown: another command is being parsed
+        IMAGE_TOL, RULES_TEXT = None, ""
     c = sub.add_parser("compare", help="compare results with reference traces and figures",
                        description="For each scenario folder in REFERENCE_DIR (trace.csv, force.png, "
                                    "position.png) that has a result folder RESULT_DIR/<name>/, compare its "
@@ -658,8 +676,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "`fatcosim tune`) to every scenario")
     p.set_defaults(func=_cmd_report)
 
-    from .control.laws import LAW_SOURCES
-    from .studies.baselines import STUDY
+    if full or command == "baselines":
+        from .control.laws import LAW_SOURCES
+        from .studies.baselines import STUDY
+    else:  # not shown: another command is being parsed
+        LAW_SOURCES, STUDY = {}, ()
     bl = sub.add_parser(
         "baselines", help="FAT against baseline laws under a realistic force sensor (docs/baselines.md)",
         description="Run the baseline study of docs/baselines.md on the engine: FAT and three baseline "
@@ -797,7 +818,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``fatcosim`` command; returns the exit status (see ``fatcosim --help``)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()

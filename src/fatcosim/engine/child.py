@@ -51,7 +51,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["ChildRunner", "ChildResult", "run_isolated", "all_runners", "fmu_facts"]
+__all__ = ["ChildRunner", "ChildResult", "run_isolated", "all_runners", "fmu_facts", "can_fork", "CHILD_NAME",
+           "CHILD_START_ENV"]
 
 _HEADER = struct.Struct("<Q")
 #: Seconds a plant has to give control back after an interruption before it is killed.
@@ -203,6 +204,142 @@ def fmu_facts(path: str | Path) -> tuple[str, bool]:
     return facts
 
 
+#: ``FATCOSIM_CHILD_START=exec`` starts every plant child as a fresh interpreter (the way
+#: before issue 24), ``fork`` (the default) forks it from this process where that is safe.
+CHILD_START_ENV = "FATCOSIM_CHILD_START"
+#: The name a plant child gives itself (``/proc/PID/comm``, psutil's ``Process.name()``).
+CHILD_NAME = b"fatcosim-plant"
+
+
+def can_fork() -> bool:
+    """True when a plant child may be forked from this process instead of started as a new
+    interpreter: a POSIX system, this the main thread and the only Python thread (a fork
+    copies only the calling thread; a lock another thread holds would stay locked in the
+    child), no FMU's code ever loaded here (`fatcosim.plant.fmu.code_loaded`: the child must
+    start with none, as a fresh interpreter does), and ``FATCOSIM_CHILD_START`` not ``exec``."""
+    if not hasattr(os, "fork") or os.environ.get(CHILD_START_ENV, "fork") == "exec":
+        return False
+    if threading.active_count() != 1 or threading.current_thread() is not threading.main_thread():
+        return False
+    from ..plant.fmu import code_loaded
+    return not code_loaded()
+
+
+def _name_process() -> None:
+    """Call this process :data:`CHILD_NAME` (prctl PR_SET_NAME; nothing where it is missing)."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(15, CHILD_NAME, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+
+
+class _ForkedChild:
+    """A plant child forked from this process, with the part of `subprocess.Popen`'s interface
+    `ChildRunner` uses (``pid``, ``stdin``, ``stdout``, ``poll``, ``wait``, ``kill``).
+
+    The fork shares the imports this process has made (numpy, fmpy, the engine: what a new
+    interpreter spends most of its start on) and its caches (a model description already
+    read). In the child, before `serve`: a session of its own, the pipes as its stdin and
+    stdout and the runner's temporary file as its stderr, every other inherited descriptor
+    but the ring's pointed at /dev/null (so nothing of the parent's, such as an output lock,
+    stays open in it, and no number is reused under a stale Python object), the default
+    handlers of the stop signals; it never returns into the parent's code (``os._exit``)."""
+
+    def __init__(self, pid: int, stdin_fd: int, stdout_fd: int) -> None:
+        self.pid = pid
+        self.stdin = os.fdopen(stdin_fd, "wb", buffering=0)
+        self.stdout = os.fdopen(stdout_fd, "rb", buffering=0)
+        self.returncode: int | None = None
+
+    @classmethod
+    def start(cls, ring_fd: int, stderr_fd: int) -> "_ForkedChild":
+        from . import master  # noqa: F401  (imported here once, shared by every child forked)
+        from ..scenario import schema  # noqa: F401
+        from .ring import SampleRing  # noqa: F401
+
+        in_r, in_w = os.pipe()
+        out_r, out_w = os.pipe()
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError, AttributeError):
+                pass
+        pid = os.fork()
+        if pid == 0:  # the child
+            code = 1
+            try:
+                os.setsid()
+                os.dup2(in_r, 0)
+                os.dup2(out_w, 1)
+                os.dup2(stderr_fd, 2)
+                null = os.open(os.devnull, os.O_RDWR)
+                try:
+                    fds = [int(n) for n in os.listdir("/proc/self/fd")]
+                except OSError:  # pragma: no cover - no /proc
+                    fds = list(range(3, 256))
+                for fd in fds:
+                    if fd > 2 and fd not in (ring_fd, null):
+                        try:
+                            os.dup2(null, fd)
+                        except OSError:
+                            pass
+                os.close(null)
+                for sig in STOP_SIGNALS_CHILD:
+                    signal.signal(sig, signal.SIG_DFL)
+                try:
+                    signal.set_wakeup_fd(-1)
+                except (ValueError, OSError):  # pragma: no cover
+                    pass
+                _name_process()
+                serve(ring_fd)
+                code = 0
+            except BaseException:  # noqa: BLE001 - whatever it was, never back into the parent's code
+                try:
+                    import traceback
+                    traceback.print_exc()
+                    sys.stderr.flush()
+                except BaseException:  # noqa: BLE001
+                    pass
+            finally:
+                os._exit(code)
+        os.close(in_r)
+        os.close(out_w)
+        return cls(pid, in_w, out_r)
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            try:
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:  # reaped elsewhere
+                self.returncode = -signal.SIGKILL
+                return self.returncode
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        end = None if timeout is None else time.monotonic() + timeout
+        delay = 0.0005
+        while self.poll() is None:
+            if end is not None and time.monotonic() > end:
+                raise subprocess.TimeoutExpired(f"plant child {self.pid}", timeout)
+            time.sleep(delay)
+            delay = min(2 * delay, 0.02)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.returncode is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+STOP_SIGNALS_CHILD = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
+                      signal.SIGUSR2, signal.SIGALRM)
+
+
 class ChildRunner:
     """A child process that runs scenarios, one at a time (see the module docstring).
 
@@ -232,10 +369,13 @@ class ChildRunner:
         if self.ring is None:
             from .ring import SampleRing
             self.ring = SampleRing()
-        self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child", str(self.ring.fd)],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
-                                     start_new_session=True, env=env, close_fds=True,
-                                     pass_fds=(self.ring.fd,))
+        if can_fork():
+            self.proc = _ForkedChild.start(self.ring.fd, self._stderr.fileno())
+        else:
+            self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child", str(self.ring.fd)],
+                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
+                                         start_new_session=True, env=env, close_fds=True,
+                                         pass_fds=(self.ring.fd,))
         self._reader = _FrameReader(self.proc.stdout.fileno())
         self.runs_served = 0
         self.loaded, self.unloadable = set(), False
@@ -249,6 +389,13 @@ class ChildRunner:
                 return
             if msg is not None:
                 return
+
+    def start_child(self) -> None:
+        """Start the child now, if it is not running (a run starts it when needed): the engine
+        starts its children from its main thread, where they can be forked (`can_fork`)."""
+        if self.proc is None or self.proc.poll() is not None:
+            self._kill()
+            self._start()
 
     def _kill(self) -> int | None:
         """Kill the child (if alive) and reap it; its exit status."""
@@ -657,4 +804,5 @@ def serve(ring_fd: int) -> None:
 
 
 if __name__ == "__main__":
+    _name_process()
     serve(int(sys.argv[1]))

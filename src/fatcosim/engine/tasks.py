@@ -252,6 +252,35 @@ def dask_setup(worker) -> None:
             signal.signal(sig, signal.SIG_IGN)
 
 
+# --------------------------------------------------------------------------- the engine's own children
+
+#: The most runs one :meth:`Engine.run_many` call makes without a Dask cluster, when no scheduler
+#: was named: up to this many, the engine's own plant children (one per job, each driven by a
+#: thread of this process) run them, and no cluster starts; more start the local cluster. Decided
+#: by measurement (docs/execution.md, "When the engine starts a cluster").
+LOCAL_RUNS = 64
+
+
+def _local_worker(engine: "Engine", runner, todo, lock, results, stop) -> None:
+    """One thread of the engine's own children: the next spec, in ``runner``'s child, until
+    none is left or the engine is halted; each outcome, then None, into ``results``."""
+    try:
+        while True:
+            with lock:
+                if engine._halt or (stop is not None and stop.signum is not None) or not todo:
+                    break
+                spec, fmu = todo.popleft()
+            t0 = time.perf_counter()
+            try:
+                outcome = _run_in(runner, spec, fmu)
+            except Exception as exc:  # pragma: no cover - a bug on this side: this run's failure only
+                outcome = _failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}",
+                                          wall=time.perf_counter() - t0)
+            results.put(outcome)
+    finally:
+        results.put(None)
+
+
 # --------------------------------------------------------------------------- the engine
 
 
@@ -289,11 +318,14 @@ class Engine:
         self.client = self.cluster = None
         self._pending: dict = {}
         self._stopping = False
+        self._halt = False  # the engine's own children take no further spec
+        self._runners: list = []  # the engine's own plant children (ChildRunner), kept between calls
         self.lost = None
 
     def __enter__(self) -> "Engine":
-        self.start()
-        return self
+        if self.scheduler:  # a named cluster is always used, and connected to now
+            self.start()
+        return self  # a local cluster starts with the first run_many that needs one
 
     def __exit__(self, *exc) -> None:
         self.close()
@@ -361,12 +393,17 @@ class Engine:
         if self.scheduler == "inline" and runner is not None:
             runner.close()
             _LOCAL.runner = None
+        runners, self._runners = self._runners, []
+        for runner in runners:
+            runner.close()
 
     @property
     def info(self) -> dict:
         """Where the runs execute, for ``summary.json``: engine, scheduler address, workers."""
         if self.scheduler == "inline":
             return {"engine": "inline", "scheduler": None, "workers": 1, "local_cluster": False}
+        if self.client is None and not self.scheduler:  # no cluster (yet): the engine's own children
+            return {"engine": "local", "scheduler": None, "workers": self._local_jobs(), "local_cluster": False}
         if self.client is None:
             return {"engine": "dask", "scheduler": self.scheduler, "workers": None,
                     "local_cluster": self.scheduler is None}
@@ -405,6 +442,9 @@ class Engine:
                 if progress is not None:
                     progress(i + 1, total)
                 yield outcome
+            return
+        if self.client is None and not self.scheduler and total <= LOCAL_RUNS:
+            yield from self._run_local(specs, progress, stop)
             return
         self.start()
         from distributed import as_completed
@@ -473,6 +513,65 @@ class Engine:
                     progress(done, total)
                 yield self._mark(outcome, stop)
 
+    def _local_jobs(self) -> int:
+        return max(1, self.jobs or os.cpu_count() or 1)
+
+    def _run_local(self, specs: list, progress, stop) -> Iterator[RunOutcome]:
+        """`run_many` on the engine's own plant children, without Dask: one `ChildRunner` per job
+        (at most one per spec), each driven by a thread of this process; the children are kept for
+        the next call (a tune's next generation finds them warm, their FMUs loaded)."""
+        import collections
+        import queue
+
+        from .child import ChildRunner, can_fork
+
+        self._halt = False
+        total, done = len(specs), 0
+        todo = collections.deque()
+        early = []
+        for spec in specs:  # resolved here, once, before any thread (the default FMU may be built)
+            try:
+                todo.append((spec, _spec_fmu(spec)))
+            except Exception as exc:  # the default FMU could not be built
+                early.append(_failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}"))
+        for outcome in early:
+            done += 1
+            if progress is not None:
+                progress(done, total)
+            yield outcome
+        n = min(self._local_jobs(), len(todo))
+        while len(self._runners) < n:
+            self._runners.append(ChildRunner())
+        runners = self._runners[:n]
+        for runner in runners:  # forked here, while this is the only thread (else each starts its own)
+            if can_fork() and not (stop is not None and stop.signum is not None):
+                runner.start_child()
+        lock = threading.Lock()
+        results: queue.Queue = queue.Queue()
+        threads = [threading.Thread(target=_local_worker, args=(self, r, todo, lock, results, stop),
+                                    name=f"fatcosim-local-{i}", daemon=True) for i, r in enumerate(runners)]
+        for t in threads:
+            t.start()
+        left = len(threads)
+        try:
+            while left:
+                try:
+                    outcome = results.get(timeout=0.05)
+                except queue.Empty:
+                    continue
+                if outcome is None:
+                    left -= 1
+                    continue
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+                yield self._mark(outcome, stop)
+        finally:  # also when the caller stops iterating: no further spec, the runs in progress end
+            with lock:
+                todo.clear()
+            for t in threads:
+                t.join()
+
     @staticmethod
     def _mark(outcome: RunOutcome, stop: StopSignals | None) -> RunOutcome:
         """An interrupted outcome says which signal stopped it."""
@@ -487,6 +586,13 @@ class Engine:
             runner = getattr(_LOCAL, "runner", None)
             if runner is not None:
                 runner.interrupt()
+        self._halt_local()
+
+    def _halt_local(self) -> None:
+        """The engine's own children: no further spec, the runs in progress interrupted."""
+        self._halt = True
+        for runner in list(self._runners):
+            runner.interrupt()
 
     #: Why the engine lost its scheduler (None while connected); set by :meth:`run_many`.
     lost: str | None = None
@@ -533,7 +639,8 @@ class Engine:
             if runner is not None:
                 runner.interrupt()
             return []
-        if self.client is None:
+        if self.client is None:  # the engine's own children: their outcomes come through run_many
+            self._halt_local()
             return []
         pending = dict(self._pending)
         self._pending.clear()

@@ -26,7 +26,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 
 from ..control.controller import MEASUREMENT_NAMES
 
-__all__ = ["FMUPlant", "PlantError", "select_interface", "interface_options", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
+__all__ = ["FMUPlant", "PlantError", "code_loaded", "select_interface", "interface_options", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
            "CONTRACT_OUTPUTS", "OPTIONAL_OUTPUTS", "ENVIRONMENT_PREFIXES"]
 
 #: Inputs every plant must have: joint torques [N m].
@@ -153,6 +153,34 @@ def fmi_version_of(path) -> str | None:
     return None
 
 
+_DESCRIPTIONS: dict = {}
+_CODE_LOADED = [False]
+
+
+def code_loaded() -> bool:
+    """True once an FMU's binary has been loaded into this process (an FMU instantiated here):
+    a plant child is then never forked from it (`fatcosim.engine.child.can_fork`), so that no
+    child starts with a foreign FMU's code or state in its memory."""
+    return _CODE_LOADED[0]
+
+
+
+def _model_description(path):
+    """fmpy's model description of the FMU at ``path``, read once per process and file version
+    (keyed by the resolved path, size and modification time; issue 24: it was read up to three
+    times a process)."""
+    path = Path(path)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    md = _DESCRIPTIONS.get(key)
+    if md is None:
+        md = read_model_description(str(path), validate=False)
+        if len(_DESCRIPTIONS) > 32:
+            _DESCRIPTIONS.clear()
+        _DESCRIPTIONS[key] = md
+    return md
+
+
 def read_plant_description(path):
     """The fmpy model description of a plant FMU, after the checks that need no contract.
 
@@ -178,7 +206,7 @@ def read_plant_description(path):
         raise PlantError(path, f"fmiVersion {version!r} is not an FMI version fatcosim knows "
                                "(it runs FMI 2.0 and 3.0)")
     try:
-        md = read_model_description(str(path), validate=False)
+        md = _model_description(path)
     except Exception as exc:  # fmpy raises zipfile/XML errors of many kinds
         raise PlantError(path, f"not a readable FMU: {exc}") from exc
     return md
@@ -193,7 +221,7 @@ def select_interface(path, interface: str | None = None) -> str:
             raise ValueError(f"interface must be 'cs' or 'me', not {interface!r}")
         return interface
     try:
-        md = read_model_description(str(path), validate=False)
+        md = _model_description(path)
     except Exception:  # reported by FMUPlant.__init__ with the file's name
         return "cs"
     if md.coSimulation is None and md.modelExchange is not None:
@@ -640,6 +668,7 @@ class FMUPlant:
         The working directory is restored afterwards: fmpy changes into the binary's folder
         to load it and stays there when the load fails, and that folder goes with close()."""
         cwd = os.getcwd()
+        _CODE_LOADED[0] = True
         try:
             yield
         except FMICallException as exc:

@@ -455,6 +455,7 @@ def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, se
                 if (keep_traces or member_plots) and o.columns is not None:
                     _save_member(o, spec, owned, f"runs/{point_index}", member_plots)
             lost = engine.lost
+            engine_info = dict(engine.info)  # after the runs: whether they needed a cluster
     except EngineError as exc:
         print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
         return stop.exit_status or EXIT_INPUT
