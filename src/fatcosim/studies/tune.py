@@ -427,7 +427,8 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
         checkpoint of the last finished batch is kept); 1 also when the engine lost runs (the
         same checkpoint, one line on ``stream``).
     """
-    import cma
+    from ..imports import import_cma
+    cma = import_cma()  # without scipy and pyplot (issue 24: 2-4 s of the tune)
 
     from ..engine.interrupt import StopSignals
     from ..engine.tasks import Engine, EngineError
