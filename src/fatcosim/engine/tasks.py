@@ -261,9 +261,10 @@ def dask_setup(worker) -> None:
 LOCAL_RUNS = 64
 
 
-def _local_worker(engine: "Engine", runner, todo, lock, results, stop) -> None:
+def _local_worker(engine: "Engine", runner, todo, lock, results, stop, name: str) -> None:
     """One thread of the engine's own children: the next spec, in ``runner``'s child, until
-    none is left or the engine is halted; each outcome, then None, into ``results``."""
+    none is left or the engine is halted; each outcome (its ``metrics["worker"]`` is ``name``,
+    as a Dask task's is its worker's address), then None, into ``results``."""
     try:
         while True:
             with lock:
@@ -276,6 +277,7 @@ def _local_worker(engine: "Engine", runner, todo, lock, results, stop) -> None:
             except Exception as exc:  # pragma: no cover - a bug on this side: this run's failure only
                 outcome = _failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}",
                                           wall=time.perf_counter() - t0)
+            outcome.metrics["worker"] = name
             results.put(outcome)
     finally:
         results.put(None)
@@ -548,7 +550,7 @@ class Engine:
                 runner.start_child()
         lock = threading.Lock()
         results: queue.Queue = queue.Queue()
-        threads = [threading.Thread(target=_local_worker, args=(self, r, todo, lock, results, stop),
+        threads = [threading.Thread(target=_local_worker, args=(self, r, todo, lock, results, stop, f"local-{i}"),
                                     name=f"fatcosim-local-{i}", daemon=True) for i, r in enumerate(runners)]
         for t in threads:
             t.start()
