@@ -258,7 +258,7 @@ def dask_setup(worker) -> None:
 #: was named: up to this many, the engine's own plant children (one per job, each driven by a
 #: thread of this process) run them, and no cluster starts; more start the local cluster. Decided
 #: by measurement (docs/execution.md, "When the engine starts a cluster").
-LOCAL_RUNS = 64
+LOCAL_RUNS = 256
 
 
 def _local_worker(engine: "Engine", runner, todo, lock, results, stop, name: str) -> None:
@@ -453,11 +453,14 @@ class Engine:
 
         client = self.client
         shipped: dict[str, tuple] = {}
+        paths: dict = {}  # plant.fmu -> the FMU (the default one's staleness checked once a call)
         early, ready = [], []
         try:
             for spec in specs:
                 try:
-                    path = _spec_fmu(spec)
+                    if spec.scenario.plant.fmu not in paths:
+                        paths[spec.scenario.plant.fmu] = _spec_fmu(spec)
+                    path = paths[spec.scenario.plant.fmu]
                     key = str(path)
                     if key not in shipped:
                         data = Path(path).read_bytes()
@@ -531,9 +534,13 @@ class Engine:
         total, done = len(specs), 0
         todo = collections.deque()
         early = []
-        for spec in specs:  # resolved here, once, before any thread (the default FMU may be built)
+        paths: dict = {}  # plant.fmu -> the FMU: the default one's staleness is checked once a call
+        for spec in specs:  # resolved here, before any thread (the default FMU may be built)
+            key = spec.scenario.plant.fmu
             try:
-                todo.append((spec, _spec_fmu(spec)))
+                if key not in paths:
+                    paths[key] = _spec_fmu(spec)
+                todo.append((spec, paths[key]))
             except Exception as exc:  # the default FMU could not be built
                 early.append(_failed_outcome(spec, f"run failed: {type(exc).__name__}: {exc}"))
         for outcome in early:
