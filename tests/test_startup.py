@@ -30,9 +30,11 @@ def test_the_other_commands_keep_their_help_and_defaults():
     sub = next(a for a in full._actions if a.__class__.__name__ == "_SubParsersAction")
     text = sub.choices["baselines"].format_help()
     assert all(b.name in text for b in STUDY)
-    assert sub.choices["baselines"].format_help() == \
-        next(a for a in build_parser("baselines")._actions
-             if a.__class__.__name__ == "_SubParsersAction").choices["baselines"].format_help()
+    from fatcosim.cli import _wrap_all
+    only = build_parser("baselines")  # main wraps it when a help text is printed
+    _wrap_all(only)
+    assert text == next(a for a in only._actions
+                        if a.__class__.__name__ == "_SubParsersAction").choices["baselines"].format_help()
 
 
 def test_the_model_description_is_read_once_per_process(plant_fmu, monkeypatch):

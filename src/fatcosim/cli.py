@@ -456,7 +456,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         The subcommand about to be parsed (`main` passes it): the help texts that need the
         numerical modules (``compare``'s rules, ``baselines``' laws and blocks, which import
         numpy) are built only for that subcommand, so that ``fatcosim run`` does not import
-        them to parse its options (issue 24). None (the default) builds every text.
+        them to parse its options (issue 24), and the prose is left unwrapped (`main` wraps it
+        when a help text is printed). None (the default) builds and wraps every text.
 
     Returns
     -------
@@ -812,7 +813,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     _strict_option(tu)
     _engine_options(tu)
     tu.set_defaults(func=_cmd_tune)
-    _wrap_all(parser)
+    if full:  # else main wraps only when a help text is printed (textwrap over every command's prose)
+        _wrap_all(parser)
     return parser
 
 
@@ -820,8 +822,11 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``fatcosim`` command; returns the exit status (see ``fatcosim --help``)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))
+    if any(a in ("-h", "--help") for a in argv):
+        _wrap_all(parser)
     args = parser.parse_args(argv)
     if args.command is None:
+        _wrap_all(parser)
         parser.print_help()
         return EXIT_INPUT
     if getattr(args, "jobs", None) is not None and args.jobs < 1:  # every command with --jobs
