@@ -6,9 +6,12 @@ label of its own) and hands them to :meth:`Engine.run_many`, which yields one
 a run that fails is an outcome with a ``status`` other than ``"complete"``,
 never an exception in the caller.
 
-The runs execute on Dask distributed: a local cluster sized to the cores by
-default, or an existing cluster (``Engine(scheduler=ADDRESS)``, or the
-environment variable ``FATCOSIM_SCHEDULER``). Each Dask task hands its run to a
+Up to `LOCAL_RUNS` runs in one call, with no scheduler named, execute on the
+engine's own plant children (one per job, each driven by a thread of this
+process; no cluster starts). More runs execute on Dask distributed: a local
+cluster sized to the cores by default, or an existing cluster
+(``Engine(scheduler=ADDRESS)``, or the environment variable ``FATCOSIM_SCHEDULER``),
+which is always used when named. Each Dask task hands its run to a
 child process its worker owns (`fatcosim.engine.child`), so a plant that crashes,
 hangs or exits costs only its own run (``crashed`` / ``timeout``, with the
 samples it reached) and the task itself never fails: Dask never retries a run.
@@ -302,6 +305,11 @@ class Engine:
         Where the start of a local cluster is shown (``starting a local Dask cluster of 2 worker
         process(es) ...``, then how long it took); None shows nothing.
 
+    Entering starts nothing unless a scheduler is named (then it is connected to); the first
+    :meth:`run_many` of more than `LOCAL_RUNS` runs starts the local cluster, fewer run on the
+    engine's own plant children (kept for the next call). :meth:`start` starts the local
+    cluster at once.
+
     Use as a context manager::
 
         with Engine(jobs=2) as engine:
@@ -333,7 +341,9 @@ class Engine:
         self.close()
 
     def start(self) -> None:
-        """Connect to the scheduler or start the local cluster (done by ``with``)."""
+        """Connect to the scheduler or start the local cluster (``with`` does it for a named
+        scheduler; a local cluster starts here or with a `run_many` of more than `LOCAL_RUNS`
+        runs)."""
         if self.client is not None or self.scheduler == "inline":
             return
         import logging
