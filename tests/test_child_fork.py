@@ -12,7 +12,6 @@ import json
 import os
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 from fatcosim.engine.child import can_fork
@@ -86,21 +85,15 @@ def test_forked_child_crash_costs_only_its_run(tmp_path, plant_fmu, fault_fmus):
     assert 300 <= runs[1]["rows"] <= 301 and 300 <= runs[3]["rows"] <= 301
 
 
-def test_no_fork_with_a_second_thread(monkeypatch):
-    import fatcosim.plant.fmu as fmu
-
-    monkeypatch.setattr(fmu, "_CODE_LOADED", [False])  # whatever this pytest process ran before
-    monkeypatch.delenv("FATCOSIM_CHILD_START", raising=False)
-    assert can_fork()
-    stop = threading.Event()
-    t = threading.Thread(target=stop.wait)
-    t.start()
-    try:
-        assert not can_fork()
-    finally:
-        stop.set()
-        t.join()
-    assert can_fork()
+def test_no_fork_with_a_second_thread():
+    """In a fresh interpreter (this pytest process may keep threads of earlier tests, Dask's)."""
+    code = ("import threading; from fatcosim.engine.child import can_fork; a = can_fork(); "
+            "e = threading.Event(); t = threading.Thread(target=e.wait); t.start(); b = can_fork(); "
+            "e.set(); t.join(); print(a, b, can_fork())")
+    env = {k: v for k, v in os.environ.items() if k != "FATCOSIM_CHILD_START"}
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["True", "False", "True"]
 
 
 def test_no_fork_once_an_fmu_ran_in_the_process(plant_fmu):
