@@ -127,3 +127,30 @@ def test_a_run_through_the_ring_records_the_in_process_rows_to_the_bit(plant_fmu
     assert len(got["time"]) == 201
     for name, col in ref.columns.items():
         assert np.array_equal(got[name], col, equal_nan=True), name
+
+
+def test_an_interrupt_between_two_runs_stops_the_next_one(plant_fmu):
+    """The engine's threads take their next spec while the command stops: an ``interrupt()``
+    that comes between two runs of a runner stops the next run (``interrupted``, within the
+    grace), instead of being forgotten when the run starts (the race a CI run hit: the run
+    set up after the signal came back ``failed``)."""
+    from pathlib import Path
+
+    from fatcosim.engine.child import GRACE_S, ChildRunner
+    from fatcosim.scenario.schema import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "4.1_ke40k.toml"
+    short = load_scenario(path, [f"plant.fmu='{plant_fmu}'", "run.stop_time=0.05"])
+    long = load_scenario(path, [f"plant.fmu='{plant_fmu}'", "run.stop_time=5000"])  # 5M steps: 8 s or more
+    with ChildRunner() as runner:
+        assert runner.run(short, plant_fmu)["kind"] == "done"
+        runner.interrupt()  # no run in progress
+        t0 = time.monotonic()
+        r = runner.run(long, plant_fmu)
+        took = time.monotonic() - t0
+        # (a loop cut short ends "done" with info["interrupted"]; one cut before it began, "interrupted")
+        assert r["kind"] == "interrupted" or r["info"]["interrupted"], r
+        assert r["kind"] == "interrupted" or r["info"]["n_done"] < 5_000_001, r
+        assert took < GRACE_S + 5.0, took  # stopped, not run to its end
+        # and the flag went with that run: the next run is whole
+        assert runner.run(short, plant_fmu)["kind"] == "done"

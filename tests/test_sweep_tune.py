@@ -383,7 +383,10 @@ def test_sweep_interrupted_leaves_no_complete_looking_folder(tmp_path, plant_fmu
     assert not (out / "sweep.csv").exists() and not (out / "sweep.json").exists()
     # the first row, and those the engine had finished or interrupted by then (never a run started later)
     rows = list(csv.DictReader(open(out / "sweep.partial.csv")))
-    assert 1 <= len(rows) <= 3 and rows[0]["status"] == "complete"
+    statuses = sorted(r["status"] for r in rows)  # (the engine's two children finish in either order)
+    assert 1 <= len(rows) <= 3 and "complete" in statuses, rows
+    # a run the signal cut short, in its loop or while it was set up, is interrupted, never failed
+    assert set(statuses) <= {"complete", "interrupted"}, rows
     # a new sweep into the same folder replaces the old one's files whole
     monkeypatch.setattr(Engine, "run_many", real)
     assert run_sweep([KE10], out, grids=["controller.k_f=30"], sets=[SHORT], fmu=plant_fmu) == 0

@@ -478,7 +478,9 @@ class ChildRunner:
         from .ring import RingError
 
         t0 = begun = time.monotonic()
-        self._interrupt = False
+        # self._interrupt is cleared when a run ends, not here: an interrupt() that came between
+        # two runs (the engine's threads take their next spec while the command stops) stops
+        # this run too, instead of being forgotten
         try:
             digest, unloadable = fmu_facts(fmu)
         except OSError as exc:  # the child reports a missing FMU in its own words
@@ -577,7 +579,8 @@ class ChildRunner:
                     return ChildResult(kind="done", start=start, info=body, wall=now - t0)
                 elif kind == "failed" and isinstance(body, str):
                     self.runs_served += 1
-                    if interrupted_at is not None and "interrupted" in body:
+                    # only this runner's SIGINT reaches the child (it runs in its own session)
+                    if body == OUTSIDE_LOOP or (interrupted_at is not None and "interrupted" in body):
                         return ChildResult(kind="interrupted", start=start, wall=now - t0,
                                            reason="interrupted by the user (before the loop began)")
                     return ChildResult(kind="failed", start=start, reason=body, wall=now - t0)
@@ -589,6 +592,7 @@ class ChildRunner:
                                               f"{kind!r}) and was killed")
         finally:
             self.busy = False
+            self._interrupt = False
 
     def close_child(self) -> None:
         """Stop the current child (the next run starts a fresh one; the ring stays)."""
@@ -646,6 +650,11 @@ def run_isolated(runner: ChildRunner, scenario, fmu: str | Path, recorder,
 
 
 # --------------------------------------------------------------------------- the child's side
+
+
+#: The child's answer when the parent's SIGINT came while a run was set up or torn down
+#: (outside the loop): the run is ``interrupted``, not ``failed``.
+OUTSIDE_LOOP = "run failed: interrupted outside the loop"
 
 
 class _State:
@@ -751,10 +760,10 @@ def _serve_run(job: dict, out: int, pool: _PlantPool, ring) -> None:
             info.update(interrupted=True, reason="interrupted by the user")
     except KeyboardInterrupt:  # between the loop's end and here
         pool.discard_broken()
-        _send(out, ["failed", "run failed: interrupted outside the loop"])
+        _send(out, ["failed", OUTSIDE_LOOP])
     except PlantError as exc:
         pool.discard_broken()
-        _send(out, ["failed", "run failed: interrupted outside the loop" if _State.interrupted
+        _send(out, ["failed", OUTSIDE_LOOP if _State.interrupted
                     else " ".join(str(exc).split())])
     except MemoryError:
         pool.discard_broken()
