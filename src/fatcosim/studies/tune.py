@@ -274,6 +274,15 @@ def _horizon_line(scen, horizons) -> str:
     return "; ".join(parts)
 
 
+def _default_fmu_ready(scen, stream) -> bool:
+    """The default plant FMU is built if a scenario runs on it; False after the one-line build
+    error on ``stream`` (the command then exits 3)."""
+    if any(s.plant.fmu is None for s in scen):
+        from ..plant.build import ensure_fmu_or_report
+        return ensure_fmu_or_report(stream) is not None
+    return True
+
+
 # --------------------------------------------------------------------------- files
 
 
@@ -749,10 +758,8 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
     except (TuneError, SpaceError, SweepError) as exc:
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
-    if any(s.plant.fmu is None for s in scen):
-        from ..plant.build import ensure_fmu_or_report
-        if ensure_fmu_or_report(stream) is None:
-            return EXIT_BUILD
+    if not _default_fmu_ready(scen, stream):
+        return EXIT_BUILD
     from ..engine.outdir import OutputError, OwnedFolder, write_failure
     out = Path(out)
     obj, w = cfg["objective"], cfg["ey_weight"]
@@ -1014,10 +1021,8 @@ def run_verify(out: str | Path, *, hold: float | None = None, perturb: Sequence[
         except (TuneError, SpaceError, SweepError) as exc:
             print(f"error: {exc}", file=stream)
             return EXIT_INPUT
-        if any(s.plant.fmu is None for s in scen):
-            from ..plant.build import ensure_fmu_or_report
-            if ensure_fmu_or_report(stream) is None:
-                return EXIT_BUILD
+        if not _default_fmu_ready(scen, stream):
+            return EXIT_BUILD
         try:
             with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
                 stop.on_stop = engine.interrupt
