@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fatcosim.export.fmu_controller import _callbacks
+
 from fatcosim.cli import main
 from fatcosim.engine.master import run_scenario
 from fatcosim.export import ExportError
@@ -285,8 +287,11 @@ def test_wrong_guid_is_refused(fat_fmu):
     f = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}",
                   unzipDirectory=extract(str(fat_fmu)), modelIdentifier="FatController",
                   instanceName="x")
+    log: list = []
+    # own callbacks: fmpy's default logger proxy may point at a callback freed since (it crashed)
     with pytest.raises(Exception):
-        f.instantiate()
+        f.instantiate(callbacks=_callbacks(log))
+    assert any("Wrong GUID" in m for _, m in log)
 
 
 def test_guid_follows_the_start_values(fat_fmu):

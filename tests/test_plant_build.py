@@ -35,6 +35,7 @@ def test_fmu_contents(plant_fmu):
         "binaries/linux64/FingerPlant.so",
         "sources/model.c", "sources/fmu_common.c", "sources/fmi2_glue.c", "sources/config.h",
         "sources/model.h", "sources/fmu_common.h", "sources/buildDescription.xml",
+        "sources/fmu_core.c", "sources/fmu_core.h",
         "documentation/FingerPlant_in.csv", "documentation/FingerPlant_ref.csv",
         "documentation/FingerPlant_ref.opt", "documentation/ReadMe.md",
         "documentation/index.html", "licenses/license.txt",
@@ -168,9 +169,9 @@ def test_build_description_is_valid(plant_fmu):
 
     configs = read_build_description(str(plant_fmu), validate=True)
     assert [c.modelIdentifier for c in configs] == ["FingerPlant"]
-    assert configs[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c"]
+    assert configs[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c", "fmu_core.c"]
     md = read_model_description(str(plant_fmu))
-    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c"]
+    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["model.c", "fmu_common.c", "fmi2_glue.c", "fmu_core.c"]
 
 
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is needed by fmpy's build")

@@ -95,7 +95,7 @@ def test_fmi3_fmu_validates_and_exports_every_fmi3_function(plant3_fmu, plant3_u
         names = set(z.namelist())
     assert {"modelDescription.xml", "sources/buildDescription.xml", "sources/fmi3_glue.c",
             "sources/model.c", "sources/fmu_common.c", "sources/config.h", "sources/model.h",
-            "sources/fmu_common.h"} <= names
+            "sources/fmu_common.h", "sources/fmu_core.c", "sources/fmu_core.h"} <= names
     from fmpy import platform_tuple
     lib = plant3_unzipdir / "binaries" / platform_tuple / "FingerPlant.so"
     if sys.platform.startswith("linux"):
@@ -128,12 +128,14 @@ def test_fmi3_description_matches_the_fmi2_one_variable_for_variable():
 
 
 def test_fmi3_sources_are_the_fmi2_model(plant3_fmu):
-    assert C_SOURCES3 == ("model.c", "fmu_common.c", "fmi3_glue.c")
+    assert C_SOURCES3[:3] == ("model.c", "fmu_common.c", "fmi3_glue.c")
+    assert [Path(f).name for f in C_SOURCES3[3:]] == ["fmu_core.c"]
     text = (MODEL_DIR / "fmi3_glue.c").read_text()
     assert "fmi2" not in text.replace("fmi2_glue.c", "")
     # the shared framework is FMI-version-free: no fmi2*/fmi3* type, function or header
-    for name in ("fmu_common.c", "fmu_common.h"):
-        assert not re.search(r"\bfmi[23][A-Z]|#include \"fmi", (MODEL_DIR / name).read_text())
+    for path in (MODEL_DIR / "fmu_common.c", MODEL_DIR / "fmu_common.h",
+                 MODEL_DIR.parent / "common" / "fmu_core.c", MODEL_DIR.parent / "common" / "fmu_core.h"):
+        assert not re.search(r"\bfmi[23][A-Z]|#include \"fmi", path.read_text())
 
 
 def test_fmi3_and_fmi2_open_loop_bit_identical(plant3_fmu, plant_fmu):

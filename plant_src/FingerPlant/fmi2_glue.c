@@ -67,7 +67,7 @@ typedef struct {
 #define ENTER(F)                                                                                   \
     FmuInstance *inst = (FmuInstance *)c;                                                          \
     static const char *const fname = #F;                                                           \
-    if (!fmu_allowed(inst, MASK_##F, fname)) return fmi2Error
+    if (!fmu_allowed(FMU_CORE(inst), MASK_##F, fname)) return fmi2Error
 
 /* ENTER for a function of one interface only: an instance of the other is refused. */
 #define ENTER_FOR(F, ME)                                                                           \
@@ -109,7 +109,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
     ENTER(fmi2SetDebugLogging);
-    return STATUS(fmu_set_debug_logging(inst, fname, loggingOn != fmi2False, nCategories,
+    return STATUS(fmu_set_debug_logging(FMU_CORE(inst), fname, loggingOn != fmi2False, nCategories,
                                         categories));
 }
 
@@ -156,14 +156,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     inst->fmu.model_exchange = fmuType == fmi2ModelExchange;
     inst->cb = *functions;
-    inst->fmu.logger = inst->cb.logger ? log_fmi2 : NULL;
-    inst->fmu.logger_env = &inst->cb;
+    inst->fmu.core.logger = inst->cb.logger ? log_fmi2 : NULL;
+    inst->fmu.core.logger_env = &inst->cb;
     return inst;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
     FmuInstance *inst = (FmuInstance *)c;
-    if (fmu_allowed(inst, MASK_fmi2FreeInstance, "fmi2FreeInstance")) fmu_free_instance(inst);
+    if (fmu_allowed(FMU_CORE(inst), MASK_fmi2FreeInstance, "fmi2FreeInstance")) fmu_free_instance(inst);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
@@ -179,7 +179,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     ENTER(fmi2EnterInitializationMode);
-    inst->state = InitializationMode;
+    inst->core.state = InitializationMode;
     return fmi2OK;
 }
 
@@ -190,7 +190,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     ENTER(fmi2Terminate);
-    inst->state = Terminated;
+    inst->core.state = Terminated;
     return fmi2OK;
 }
 
@@ -277,27 +277,26 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     ENTER(fmi2GetFMUstate);
     CHECK_PTR(FMUstate)
-    return STATUS(fmu_get_state(inst, fname, FMUstate));
+    return STATUS(fmu_get_state(FMU_CORE(inst), fname, FMUstate));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     ENTER(fmi2SetFMUstate);
     CHECK_PTR(FMUstate)
-    return STATUS(fmu_set_state(inst, fname, FMUstate));
+    return STATUS(fmu_set_state(FMU_CORE(inst), fname, FMUstate));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     ENTER(fmi2FreeFMUstate);
     CHECK_PTR(FMUstate)
-    fmu_free_state(inst, FMUstate);
-    return fmi2OK;
+    return STATUS(fmu_free_state(FMU_CORE(inst), fname, FMUstate));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     ENTER(fmi2SerializedFMUstateSize);
     CHECK_PTR(FMUstate)
     CHECK_PTR(size)
-    return STATUS(fmu_serialized_state_size(inst, fname, FMUstate, size));
+    return STATUS(fmu_serialized_state_size(FMU_CORE(inst), fname, FMUstate, size));
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
@@ -305,7 +304,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
     ENTER(fmi2SerializeFMUstate);
     CHECK_PTR(FMUstate)
     CHECK_PTR(serializedState)
-    return STATUS(fmu_serialize_state(inst, fname, FMUstate, serializedState, size));
+    return STATUS(fmu_serialize_state(FMU_CORE(inst), fname, FMUstate, serializedState, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
@@ -313,7 +312,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     ENTER(fmi2DeSerializeFMUstate);
     CHECK_PTR(serializedState)
     CHECK_PTR(FMUstate)
-    return STATUS(fmu_deserialize_state(inst, fname, serializedState, size, FMUstate));
+    return STATUS(fmu_deserialize_state(FMU_CORE(inst), fname, serializedState, size, FMUstate));
 }
 
 /* ---------------------------------------------------------------- not provided */
@@ -394,7 +393,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
     ENTER_ME(fmi2EnterEventMode);
-    inst->state = EventMode;
+    inst->core.state = EventMode;
     return fmi2OK;
 }
 
@@ -417,7 +416,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
     ENTER_ME(fmi2EnterContinuousTimeMode);
-    inst->state = ContinuousTimeMode;
+    inst->core.state = ContinuousTimeMode;
     return fmi2OK;
 }
 

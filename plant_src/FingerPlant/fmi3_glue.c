@@ -43,7 +43,7 @@ typedef struct {
 #define ENTER_MASK(F, MASK)                                                                        \
     FmuInstance *inst = (FmuInstance *)instance;                                                   \
     static const char *const fname = #F;                                                           \
-    if (!fmu_allowed(inst, MASK, fname)) return fmi3Error
+    if (!fmu_allowed(FMU_CORE(inst), MASK, fname)) return fmi3Error
 
 #define ENTER(F) ENTER_MASK(F, MASK_##F)
 
@@ -129,7 +129,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
     ENTER(fmi3SetDebugLogging);
-    return STATUS(fmu_set_debug_logging(inst, fname, loggingOn != fmi3False, nCategories,
+    return STATUS(fmu_set_debug_logging(FMU_CORE(inst), fname, loggingOn != fmi3False, nCategories,
                                         categories));
 }
 
@@ -205,14 +205,14 @@ fmi3Instance fmi3InstantiateCoSimulation(
     }
     inst->log.logger = logMessage;
     inst->log.env = instanceEnvironment;
-    inst->fmu.logger = logMessage ? log_fmi3 : NULL;
-    inst->fmu.logger_env = &inst->log;
+    inst->fmu.core.logger = logMessage ? log_fmi3 : NULL;
+    inst->fmu.core.logger_env = &inst->log;
     return inst;
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
     FmuInstance *inst = (FmuInstance *)instance;
-    if (fmu_allowed(inst, MASK_fmi3FreeInstance, "fmi3FreeInstance")) fmu_free_instance(inst);
+    if (fmu_allowed(FMU_CORE(inst), MASK_fmi3FreeInstance, "fmi3FreeInstance")) fmu_free_instance(inst);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
@@ -221,7 +221,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     ENTER(fmi3EnterInitializationMode);
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
     if (fmu_set_start_time(inst, fname, startTime)) return fmi3Error;
-    inst->state = InitializationMode;
+    inst->core.state = InitializationMode;
     return fmi3OK;
 }
 
@@ -237,7 +237,7 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
     ENTER(fmi3Terminate);
-    inst->state = Terminated;
+    inst->core.state = Terminated;
     return fmi3OK;
 }
 
@@ -365,27 +365,26 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     ENTER_MASK(fmi3GetFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    return STATUS(fmu_get_state(inst, fname, FMUState));
+    return STATUS(fmu_get_state(FMU_CORE(inst), fname, FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     ENTER_MASK(fmi3SetFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    return STATUS(fmu_set_state(inst, fname, FMUState));
+    return STATUS(fmu_set_state(FMU_CORE(inst), fname, FMUState));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     ENTER_MASK(fmi3FreeFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
-    fmu_free_state(inst, FMUState);
-    return fmi3OK;
+    return STATUS(fmu_free_state(FMU_CORE(inst), fname, FMUState));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     ENTER_MASK(fmi3SerializedFMUStateSize, MASK_STATE);
     CHECK_PTR(FMUState)
     CHECK_PTR(size)
-    return STATUS(fmu_serialized_state_size(inst, fname, FMUState, size));
+    return STATUS(fmu_serialized_state_size(FMU_CORE(inst), fname, FMUState, size));
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
@@ -393,7 +392,7 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
     ENTER_MASK(fmi3SerializeFMUState, MASK_STATE);
     CHECK_PTR(FMUState)
     CHECK_PTR(serializedState)
-    return STATUS(fmu_serialize_state(inst, fname, FMUState, serializedState, size));
+    return STATUS(fmu_serialize_state(FMU_CORE(inst), fname, FMUState, serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
@@ -401,7 +400,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     ENTER_MASK(fmi3DeserializeFMUState, MASK_STATE);
     CHECK_PTR(serializedState)
     CHECK_PTR(FMUState)
-    return STATUS(fmu_deserialize_state(inst, fname, serializedState, size, FMUState));
+    return STATUS(fmu_deserialize_state(FMU_CORE(inst), fname, serializedState, size, FMUState));
 }
 
 /* ---------------------------------------------------------------- co-simulation */
@@ -444,145 +443,4 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance,
 
 /* ---------------------------------------------------------------- not provided */
 
-fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
-                                               fmi3ValueReference valueReference,
-                                               size_t *nDependencies) {
-    ENTER_MASK(fmi3GetNumberOfVariableDependencies, ALL_STATES);
-    (void)valueReference, (void)nDependencies;
-    NOT_PROVIDED("the dependencies are in modelDescription.xml");
-}
-
-fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
-                                       size_t elementIndicesOfDependent[],
-                                       fmi3ValueReference independents[],
-                                       size_t elementIndicesOfIndependents[],
-                                       fmi3DependencyKind dependencyKinds[],
-                                       size_t nDependencies) {
-    ENTER_MASK(fmi3GetVariableDependencies, ALL_STATES);
-    (void)dependent, (void)elementIndicesOfDependent, (void)independents,
-        (void)elementIndicesOfIndependents, (void)dependencyKinds, (void)nDependencies;
-    NOT_PROVIDED("the dependencies are in modelDescription.xml");
-}
-
-#define NO_DERIVATIVES(F, WHY)                                                                     \
-    fmi3Status F(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,     \
-                 const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],      \
-                 size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {                   \
-        ENTER_MASK(F, MASK_GET);                                                                   \
-        (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,     \
-            (void)sensitivity, (void)nSensitivity;                                                 \
-        NOT_PROVIDED(WHY);                                                                         \
-    }
-
-NO_DERIVATIVES(fmi3GetDirectionalDerivative, "providesDirectionalDerivatives = false")
-NO_DERIVATIVES(fmi3GetAdjointDerivative, "providesAdjointDerivatives = false")
-
-/* No structural parameters: configuration mode cannot be entered. */
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    ENTER_MASK(fmi3EnterConfigurationMode, Instantiated | StepMode);
-    NOT_PROVIDED("this FMU has no structural parameters");
-}
-
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    ENTER_MASK(fmi3ExitConfigurationMode, MASK_NONE);
-    return fmi3Error;
-}
-
-/* Clocks: this FMU has none. DECLS is the parenthesized rest of the parameter list. */
-#define UNPAREN(...) __VA_ARGS__
-#define NO_CLOCKS(F, DECLS, ...)                                                                   \
-    fmi3Status F(fmi3Instance instance, const fmi3ValueReference valueReferences[],                \
-                 size_t nValueReferences, UNPAREN DECLS) {                                         \
-        ENTER_MASK(F, ALL_STATES);                                                                 \
-        (void)valueReferences, (void)nValueReferences, __VA_ARGS__;                                \
-        NOT_PROVIDED("this FMU has no clocks");                                                    \
-    }
-
-NO_CLOCKS(fmi3GetClock, (fmi3Clock values[]), (void)values)
-NO_CLOCKS(fmi3SetClock, (const fmi3Clock values[]), (void)values)
-NO_CLOCKS(fmi3GetIntervalDecimal, (fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]),
-          (void)intervals, (void)qualifiers)
-NO_CLOCKS(fmi3GetIntervalFraction,
-          (fmi3UInt64 counters[], fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[]),
-          (void)counters, (void)resolutions, (void)qualifiers)
-NO_CLOCKS(fmi3GetShiftDecimal, (fmi3Float64 shifts[]), (void)shifts)
-NO_CLOCKS(fmi3GetShiftFraction, (fmi3UInt64 counters[], fmi3UInt64 resolutions[]),
-          (void)counters, (void)resolutions)
-NO_CLOCKS(fmi3SetIntervalDecimal, (const fmi3Float64 intervals[]), (void)intervals)
-NO_CLOCKS(fmi3SetIntervalFraction, (const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
-          (void)counters, (void)resolutions)
-NO_CLOCKS(fmi3SetShiftDecimal, (const fmi3Float64 shifts[]), (void)shifts)
-NO_CLOCKS(fmi3SetShiftFraction, (const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
-          (void)counters, (void)resolutions)
-
-fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
-                                      fmi3Float64 activationTime) {
-    ENTER_MASK(fmi3ActivateModelPartition, MASK_NONE);
-    (void)clockReference, (void)activationTime;
-    return fmi3Error;
-}
-
-/* Event mode only (and Model Exchange): never reachable here. */
-fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    ENTER_MASK(fmi3EvaluateDiscreteStates, MASK_NONE);
-    return fmi3Error;
-}
-
-fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
-                                    fmi3Boolean *terminateSimulation,
-                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
-                                    fmi3Boolean *valuesOfContinuousStatesChanged,
-                                    fmi3Boolean *nextEventTimeDefined,
-                                    fmi3Float64 *nextEventTime) {
-    ENTER_MASK(fmi3UpdateDiscreteStates, MASK_NONE);
-    (void)discreteStatesNeedUpdate, (void)terminateSimulation,
-        (void)nominalsOfContinuousStatesChanged, (void)valuesOfContinuousStatesChanged,
-        (void)nextEventTimeDefined, (void)nextEventTime;
-    return fmi3Error;
-}
-
-/* Model Exchange: an instance of this FMU is never a Model Exchange one. */
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    ENTER_MASK(fmi3EnterContinuousTimeMode, MASK_NONE);
-    return fmi3Error;
-}
-
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
-                                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi3Boolean *enterEventMode,
-                                       fmi3Boolean *terminateSimulation) {
-    ENTER_MASK(fmi3CompletedIntegratorStep, MASK_NONE);
-    (void)noSetFMUStatePriorToCurrentPoint, (void)enterEventMode, (void)terminateSimulation;
-    return fmi3Error;
-}
-
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    ENTER_MASK(fmi3SetTime, MASK_NONE);
-    (void)time;
-    return fmi3Error;
-}
-
-#define ME_ARRAY(F, TYPE, NAME)                                                                    \
-    fmi3Status F(fmi3Instance instance, TYPE NAME[], size_t n) {                                   \
-        ENTER_MASK(F, MASK_NONE);                                                                  \
-        (void)NAME, (void)n;                                                                       \
-        return fmi3Error;                                                                          \
-    }
-
-ME_ARRAY(fmi3SetContinuousStates, const fmi3Float64, continuousStates)
-ME_ARRAY(fmi3GetContinuousStateDerivatives, fmi3Float64, derivatives)
-ME_ARRAY(fmi3GetEventIndicators, fmi3Float64, eventIndicators)
-ME_ARRAY(fmi3GetContinuousStates, fmi3Float64, continuousStates)
-ME_ARRAY(fmi3GetNominalsOfContinuousStates, fmi3Float64, nominals)
-
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    ENTER_MASK(fmi3GetNumberOfEventIndicators, MASK_NONE);
-    (void)nEventIndicators;
-    return fmi3Error;
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    ENTER_MASK(fmi3GetNumberOfContinuousStates, MASK_NONE);
-    (void)nContinuousStates;
-    return fmi3Error;
-}
+#include "fmi3_unprovided.h"

@@ -21,6 +21,7 @@
       <File name="model.c"/>
       <File name="fmu_common.c"/>
       <File name="fmi2_glue.c"/>
+      <File name="fmu_core.c"/>
     </SourceFiles>
   </ModelExchange>
 
@@ -34,6 +35,7 @@
       <File name="model.c"/>
       <File name="fmu_common.c"/>
       <File name="fmi2_glue.c"/>
+      <File name="fmu_core.c"/>
     </SourceFiles>
   </CoSimulation>
 

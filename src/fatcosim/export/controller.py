@@ -199,7 +199,9 @@ def guid(scenario: Scenario) -> str:
     digest = sha256(start_header(scenario, with_guid=False).encode())
     src = controller_dir()
     kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
-    for f in [*(src / n for n in (*SOURCES, *HEADERS)), kernel / "fat_kernel.c", kernel / "fat_kernel.h"]:
+    common = src.parent / "common"
+    for f in [*(src / n for n in (*SOURCES, *HEADERS)), *(common / n for n in COMMON),
+              kernel / "fat_kernel.c", kernel / "fat_kernel.h"]:
         digest.update(f.read_bytes())
     h = digest.hexdigest()
     return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
@@ -281,8 +283,10 @@ def model_description(scenario: Scenario) -> str:
 """
 
 
-SOURCES = ("model.c", "fmi2_glue.c")
-HEADERS = ("config.h", "model.h")
+SOURCES = ("model.c", "fc_fmu.c", "fmi2_glue.c")
+HEADERS = ("config.h", "model.h", "fc_fmu.h")
+#: The FMI framework shared with the plant (plant_src/common).
+COMMON = ("fmu_core.c", "fmu_core.h")
 
 
 def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str = "native",
@@ -327,11 +331,13 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
         doc.write_text(_documentation(xml, scenario), encoding="utf-8")
         members = [(md, "modelDescription.xml"), (doc, "documentation/index.html")]
         members += [(src / f, f"sources/{f}") for f in (*SOURCES, *HEADERS)]
+        members += [(src.parent / "common" / f, f"sources/{f}") for f in COMMON]
         members.append((start, "sources/fc_start.h"))
         members += [(kernel / f, f"sources/{f}") for f in ("fat_kernel.c", "fat_kernel.h")]
         members += [(p, f"licenses/{p.name}") for p in sorted((src / "licenses").glob("*"))
                     if p.is_file()]
-        return pack_fmu(Path(out), (*SOURCES, str(kernel / "fat_kernel.c")), members,
+        return pack_fmu(Path(out), (*SOURCES, str(src.parent / "common" / "fmu_core.c"),
+                                    str(kernel / "fat_kernel.c")), members,
                         platform=platform, cc=cc, fmi=2, model_dir=src,
                         identifier=MODEL_IDENTIFIER,
                         extra=("-DFAT_EXPORT=", "-I", str(kernel), "-I", tmp))

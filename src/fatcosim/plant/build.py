@@ -53,14 +53,17 @@ PLANT_SRC = plant_src_dir()
 MODEL_DIR = PLANT_SRC / MODEL_IDENTIFIER
 DEFAULT_FMU = fmu_dir() / f"{MODEL_IDENTIFIER}.fmu"
 
-C_SOURCES = ("model.c", "fmu_common.c", "fmi2_glue.c")
+#: The FMI framework both FMUs (plant and controller) are built on (fmu_core.c, fmu_core.h).
+COMMON_DIR = PLANT_SRC / "common"
+COMMON_SOURCES = (str(COMMON_DIR / "fmu_core.c"),)
+C_SOURCES = ("model.c", "fmu_common.c", "fmi2_glue.c", *COMMON_SOURCES)
 #: The FMI 3.0 build: the same model and shared FMI framework (fmu_common.c) with its own
 #: glue, model and build descriptions.
 DEFAULT_FMU3 = DEFAULT_FMU.with_name(f"{MODEL_IDENTIFIER}3.fmu")
-C_SOURCES3 = ("model.c", "fmu_common.c", "fmi3_glue.c")
+C_SOURCES3 = ("model.c", "fmu_common.c", "fmi3_glue.c", *COMMON_SOURCES)
 MODEL_DESCRIPTION3 = "modelDescription3.xml"
 BUILD_DESCRIPTION3 = "buildDescription3.xml"
-HEADERS = ("config.h", "model.h", "fmu_common.h")
+HEADERS = ("config.h", "model.h", "fmu_common.h", str(COMMON_DIR / "fmu_core.h"))
 CROSS_CHECK_FILES = (
     f"{MODEL_IDENTIFIER}_in.csv",
     f"{MODEL_IDENTIFIER}_ref.csv",
@@ -112,7 +115,7 @@ def _compile(binary: Path, cc: str | None, sources: tuple[str, ...] = C_SOURCES,
     model_dir = MODEL_DIR if model_dir is None else model_dir
     command = [
         *_compiler(cc), *CFLAGS, *extra,
-        "-I", str(fmi_headers_dir()), "-I", str(model_dir),
+        "-I", str(fmi_headers_dir()), "-I", str(model_dir), "-I", str(COMMON_DIR),
         *(str(model_dir / f) for f in sources),
         "-o", str(binary), "-lm",
     ]
@@ -176,7 +179,8 @@ def build_fmu(out_path: str | os.PathLike | None = None, *, force: bool = False,
     out = Path(out_path) if out_path is not None else DEFAULT_FMU
     binary_dir, suffix = _platform()
     members = [(MODEL_DIR / "modelDescription.xml", "modelDescription.xml")]
-    members += [(MODEL_DIR / f, f"sources/{f}") for f in (*C_SOURCES, *HEADERS, "buildDescription.xml")]
+    members += [(MODEL_DIR / f, f"sources/{Path(f).name}")
+                for f in (*C_SOURCES, *HEADERS, "buildDescription.xml")]
     members += [(MODEL_DIR / f, f"documentation/{f}") for f in CROSS_CHECK_FILES if (MODEL_DIR / f).is_file()]
     return _build(out, force, cc, C_SOURCES, binary_dir, suffix, members, platform, fmi=2)
 
@@ -277,7 +281,7 @@ def _cross_binaries(platform: str, tmp: Path, sources: tuple[str, ...], fmi: int
                          "$FATCOSIM_MINGW_CC)")
     dll = tmp / f"{identifier}.dll"
     command = [cc, *CFLAGS_WIN64, *extra, "-I", str(fmi_headers_dir()), "-I", str(model_dir),
-               *(str(model_dir / f) for f in sources), "-o", str(dll)]
+               "-I", str(COMMON_DIR), *(str(model_dir / f) for f in sources), "-o", str(dll)]
     proc = subprocess.run(command, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"cross-compiling {identifier} for win64 failed (exit status "
@@ -454,7 +458,8 @@ def build_fmu3(out_path: str | os.PathLike | None = None, *, force: bool = False
     out = Path(out_path) if out_path is not None else DEFAULT_FMU3
     binary_dir, suffix = _platform3()
     members = [(MODEL_DIR / MODEL_DESCRIPTION3, "modelDescription.xml")]
-    members += [(MODEL_DIR / f, f"sources/{f}") for f in (*C_SOURCES3, *HEADERS)]
+    members += [(MODEL_DIR / f, f"sources/{Path(f).name}")
+                for f in (*C_SOURCES3, *HEADERS, str(COMMON_DIR / "fmi3_unprovided.h"))]
     members.append((MODEL_DIR / BUILD_DESCRIPTION3, "sources/buildDescription.xml"))
     return _build(out, force, cc, C_SOURCES3, binary_dir, suffix, members, platform, fmi=3)
 
