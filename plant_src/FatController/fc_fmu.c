@@ -18,7 +18,8 @@ static int is_output(unsigned vr) { return vr >= FC_VR_OUTPUT && vr < N_OUT_VR; 
 static int is_real_param(unsigned vr) { return vr >= FC_VR_REAL && vr < FC_VR_REAL + FC_N_REAL; }
 static int is_int_param(unsigned vr) { return vr >= FC_VR_INTEGER && vr < FC_VR_INTEGER + FC_N_INT; }
 
-const char *fc_type_of(unsigned vr) {
+const char *fc_type_of(const FcInstance *inst, unsigned vr) {
+    if (vr == FC_VR_TIME && inst->has_time) return "Float64";
     if (is_input(vr) || is_output(vr) || is_real_param(vr)) return "Float64";
     if (is_int_param(vr)) return "Int32";
     return NULL;
@@ -159,7 +160,7 @@ static int check_vrs(FcInstance *inst, const char *fname, const unsigned vr[], s
                      const char *type) {
     size_t i;
     for (i = 0; i < n; i++) {
-        const char *have = fc_type_of(vr[i]);
+        const char *have = fc_type_of(inst, vr[i]);
         if (!have || strcmp(have, type) != 0) {
             LOG_ERROR("%s: Invalid argument vr[%lu] = %u: no %s variable has it.", fname,
                       (unsigned long)i, vr[i], type);
@@ -193,7 +194,8 @@ int fc_get_float64(FcInstance *inst, const char *fname, const unsigned vr[], siz
     }
     for (i = 0; i < n; i++) {
         unsigned r = vr[i];
-        value[i] = is_input(r) ? d->in[r - FC_VR_INPUT]
+        value[i] = r == FC_VR_TIME ? fc_time(inst)
+                   : is_input(r) ? d->in[r - FC_VR_INPUT]
                    : is_output(r) ? d->out[r - FC_VR_OUTPUT]
                                   : d->r[r - FC_VR_REAL];
     }

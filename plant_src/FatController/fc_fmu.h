@@ -27,7 +27,10 @@ typedef struct {
     ModelData m;
     ModelData scratch;
     int fresh; /* feedthrough: scratch holds the sample of the inputs set since (0 after a set) */
+    int has_time; /* FMI 3.0: value reference 0 is the independent variable time (read only) */
 } FcInstance;
+
+#define FC_VR_TIME 0u
 
 FMU_INTERNAL FcInstance *fc_instantiate(size_t size, const char *name, int logging_on,
                                         const FmuVersion *version, FmuAllocate allocate,
@@ -50,8 +53,8 @@ FMU_INTERNAL int fc_set_int32(FcInstance *inst, const char *fname, const unsigne
 /* Get/set of a type this FMU has no variable of: n must be 0. */
 FMU_INTERNAL int fc_no_variable(FcInstance *inst, const char *fname, const unsigned vr[], size_t n,
                                 const void *value, const char *type);
-/* The name of a variable (NULL if none has vr) and its FMI 3 type name ("Float64"/"Int32"). */
-FMU_INTERNAL const char *fc_type_of(unsigned vr);
+/* The FMI 3 type name of a variable ("Float64"/"Int32"), NULL if none has vr. */
+FMU_INTERNAL const char *fc_type_of(const FcInstance *inst, unsigned vr);
 
 /* One sample period from t (must be the controller's sample time) by h (must be h). */
 FMU_INTERNAL int fc_do_step(FcInstance *inst, const char *fname, double t, double h);

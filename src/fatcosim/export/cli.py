@@ -37,6 +37,10 @@ def _cmd(args) -> int:
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    if args.what == "ssp" and (args.fmi != "2" or args.feedthrough):
+        print("error: export ssp: --fmi 3 and --feedthrough are options of export controller (the "
+              "SSP holds the FMI 2.0 controller without feedthrough)", file=sys.stderr)
+        return EXIT_INPUT
     out = Path(args.out)
     if out.exists() and not (out.is_file() and _written_by_us(out)):
         print(f"error: --out {out}: exists and was not written by fatcosim export; remove it or "
@@ -45,7 +49,8 @@ def _cmd(args) -> int:
     try:
         if args.what == "controller":
             from .controller import build_controller_fmu
-            path = build_controller_fmu(scenario, out, platform=args.platform)
+            path = build_controller_fmu(scenario, out, platform=args.platform, fmi=int(args.fmi),
+                                        feedthrough=args.feedthrough)
         else:
             from .ssp import write_ssp
             path = write_ssp(scenario, out, platform=args.platform)
@@ -76,6 +81,7 @@ def add_parser(sub) -> None:
             "what that costs and what to do about it."),
         epilog=("examples:\n"
                 "  fatcosim export controller 4.1_ke40k --out FAT.fmu\n"
+                "  fatcosim export controller 4.1_ke40k --fmi 3 --feedthrough --out FAT3ft.fmu\n"
                 "  fatcosim export ssp 4.1_ke40k --out case41.ssp\n\n"
                 "exit status: 0 written; 2 bad input (a scenario error, something the export cannot "
                 "carry, an --out that fatcosim did not write); 3 the build failed."),
@@ -85,8 +91,11 @@ def add_parser(sub) -> None:
     e.add_argument("--out", required=True, metavar="FILE", help="the .fmu or .ssp to write")
     e.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scenario value (as fatcosim run --set)")
-    e.add_argument("--fmi", choices=("2",), default="2",
-                   help="FMI version of the controller FMU (2.0; 3.0 is not built yet)")
+    e.add_argument("--fmi", choices=("2", "3"), default="2",
+                   help="FMI version of the controller FMU (2.0 or 3.0; the SSP holds 2.0 FMUs)")
+    e.add_argument("--feedthrough", action="store_true",
+                   help="controller: the direct-feedthrough variant (the outputs at t_k from the "
+                        "inputs set at t_k; docs/export.md)")
     e.add_argument("--platform", choices=("native", "win64", "all"), default="native",
                    help="binaries to pack: this machine's, win64 (mingw-w64), or both")
     e.set_defaults(func=_cmd)

@@ -1,7 +1,8 @@
-"""The FAT controller as an FMI 2.0 co-simulation FMU, built from C (docs/export.md).
+"""The FAT controller as an FMI 2.0 or 3.0 co-simulation FMU, built from C (docs/export.md).
 
 ``plant_src/FatController/`` holds the model (``model.c``: the parameters, the reference profiles
-and the kernel's state derived from them) and the FMI layer (``fmi2_glue.c``); the control sample
+and the kernel's state derived from them) and the FMI layers (``fc_fmu.c`` on the framework shared with the plant, ``plant_src/common/``,
+and ``fmi2_glue.c`` / ``fmi3_glue.c``); the control sample
 is the kernel fatcosim's own master runs (``control/fast_kernel/fat_kernel.c``), compiled into the
 FMU with its symbols hidden. This module writes the model description, with the scenario's values
 as the start values of the parameters, and builds the FMU with the plant's build machinery
@@ -191,24 +192,35 @@ def _real(v: float) -> str:
     return repr(float(v))
 
 
-def guid(scenario: Scenario) -> str:
-    """The FMU's guid: a hash of its sources and start values, so that FMUs exported with
-    other values (or from other sources) never share one (tools cache FMUs by guid)."""
+def guid(scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
+    """The FMU's guid (FMI 3.0: instantiationToken): a hash of its sources, start values, FMI
+    version and variant, so that FMUs exported with other values (or from other sources, or
+    of the other variant) never share one (tools cache FMUs by guid)."""
     from ..native import sha256
 
     digest = sha256(start_header(scenario, with_guid=False).encode())
+    if (fmi, feedthrough) != (2, False):  # the FMI 2.0 default variant keeps its guid
+        digest.update(f"fmi{fmi} feedthrough={int(feedthrough)}".encode())
     src = controller_dir()
     kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
     common = src.parent / "common"
-    for f in [*(src / n for n in (*SOURCES, *HEADERS)), *(common / n for n in COMMON),
+    for f in [*(src / n for n in (*SOURCES, *HEADERS, "fmi3_glue.c")),
+              *(common / n for n in (*COMMON, "fmi3_unprovided.h")),
               kernel / "fat_kernel.c", kernel / "fat_kernel.h"]:
         digest.update(f.read_bytes())
     h = digest.hexdigest()
     return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
 
 
-def model_description(scenario: Scenario) -> str:
-    """``modelDescription.xml`` of the controller FMU with ``scenario``'s start values."""
+def model_description(scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
+    """``modelDescription.xml`` of the controller FMU with ``scenario``'s start values: FMI
+    ``fmi`` (2 or 3); with ``feedthrough``, every output depends on every input (ModelStructure
+    says so; see `build_controller_fmu`)."""
+    if fmi == 3:
+        return _model_description3(scenario, feedthrough)
+    if fmi != 2:
+        raise ExportError(f"--fmi: {fmi!r} is not an FMI version the controller FMU is built for "
+                          "(2 or 3)")
     reals, ints = start_values(scenario)
     q = su.quoteattr
     rows, index = [], 0
@@ -240,14 +252,17 @@ def model_description(scenario: Scenario) -> str:
             _DESCRIPTIONS.get(name, ""), initial="exact")
     units = sorted({u for _, u, _ in INPUTS + OUTPUTS} | set(_UNITS.values()))
     unit_defs = "\n".join(f"    <Unit name={q(u)}/>" for u in units)
-    out_unknowns = "\n".join(f'      <Unknown index="{i}" dependencies=""/>' for i in outputs)
-    init_unknowns = "\n".join(f'      <Unknown index="{i}"/>' for i in outputs)
+    deps = " ".join(str(i) for i in inputs) if feedthrough else ""
+    out_unknowns = "\n".join(f'      <Unknown index="{i}" dependencies="{deps}"/>' for i in outputs)
+    init_unknowns = "\n".join(
+        f'      <Unknown index="{i}" dependencies="{deps}"/>' if feedthrough else f'      <Unknown index="{i}"/>'
+        for i in outputs)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="{MODEL_IDENTIFIER}"
-  guid="{guid(scenario)}"
-  description={q(f"FAT adaptive force-tracking impedance controller of scenario {scenario.name}")}
+  guid="{guid(scenario, 2, feedthrough)}"
+  description={q(_description(scenario, feedthrough))}
   author="fatcosim"
   license="MIT"
   generationTool="{GENERATION_TOOL}"
@@ -283,6 +298,86 @@ def model_description(scenario: Scenario) -> str:
 """
 
 
+def _description(scenario: Scenario, feedthrough: bool) -> str:
+    return (f"FAT adaptive force-tracking impedance controller of scenario {scenario.name}"
+            + (" (direct feedthrough: the outputs at t_k from the inputs set at t_k)"
+               if feedthrough else ""))
+
+
+def _model_description3(scenario: Scenario, feedthrough: bool) -> str:
+    """The FMI 3.0 ``modelDescription.xml``: the variables of the FMI 2.0 one (value
+    references, names, units, start values), as Float64 and Int32."""
+    reals, ints = start_values(scenario)
+    q = su.quoteattr
+    rows = []
+
+    def var(tag, name, vr, causality, variability, attrs="", description="", initial=None):
+        ini = f" initial={q(initial)}" if initial else ""
+        desc = f" description={q(description)}" if description else ""
+        rows.append(f"    <{tag} name={q(name)} valueReference=\"{vr}\" causality=\"{causality}\" "
+                    f"variability=\"{variability}\"{ini}{attrs}{desc}/>")
+
+    in_vrs = [1 + k for k in range(len(INPUTS))]
+    out_vrs = [10 + k for k in range(len(OUTPUTS))]
+    var("Float64", "time", 0, "independent", "continuous", ' unit="s"',
+        "the controller's time t_start + k h (read only)")
+    for k, (name, unit, desc) in enumerate(INPUTS):
+        var("Float64", name, 1 + k, "input", "continuous", f' unit="{unit}" start="0.0"', desc)
+    for k, (name, unit, desc) in enumerate(OUTPUTS):
+        var("Float64", name, 10 + k, "output", "discrete", f' unit="{unit}"', desc,
+            initial="calculated")
+    for k, name in enumerate(REALS):
+        unit = _UNITS.get(name)
+        u = f' unit="{unit}"' if unit else ""
+        var("Float64", name, 100 + k, "parameter", "fixed", f'{u} start="{_real(reals[name])}"',
+            _DESCRIPTIONS.get(name, ""), initial="exact")
+    for k, name in enumerate(INTEGERS):
+        var("Int32", name, 1000 + k, "parameter", "fixed", f' start="{ints[name]}"',
+            _DESCRIPTIONS.get(name, ""), initial="exact")
+    units = sorted({u for _, u, _ in INPUTS + OUTPUTS} | set(_UNITS.values()) | {"s"})
+    unit_defs = "\n".join(f"    <Unit name={q(u)}/>" for u in units)
+    deps = f' dependencies="{" ".join(map(str, in_vrs))}"' if feedthrough else ' dependencies=""'
+    structure = "\n".join(f'    <Output valueReference="{v}"{deps}/>' for v in out_vrs)
+    structure += "\n" + "\n".join(
+        f'    <InitialUnknown valueReference="{v}"{deps if feedthrough else ""}/>' for v in out_vrs)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="3.0"
+  modelName="{MODEL_IDENTIFIER}"
+  instantiationToken="{guid(scenario, 3, feedthrough)}"
+  description={q(_description(scenario, feedthrough))}
+  author="fatcosim"
+  license="MIT"
+  generationTool="{GENERATION_TOOL}"
+  variableNamingConvention="structured">
+  <CoSimulation
+    modelIdentifier="{MODEL_IDENTIFIER}"
+    canHandleVariableCommunicationStepSize="false"
+    canGetAndSetFMUState="true"
+    canSerializeFMUState="true"
+    hasEventMode="false"
+    providesIntermediateUpdate="false"
+    canReturnEarlyAfterIntermediateUpdate="false"
+    fixedInternalStepSize="{scenario.run.step!r}"/>
+  <UnitDefinitions>
+{unit_defs}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents"/>
+    <Category name="logStatusError"/>
+    <Category name="logAll"/>
+  </LogCategories>
+  <DefaultExperiment startTime="{scenario.run.start_time!r}" stopTime="{scenario.run.stop_time!r}" stepSize="{scenario.run.step!r}"/>
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>
+  <ModelStructure>
+{structure}
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
 SOURCES = ("model.c", "fc_fmu.c", "fmi2_glue.c")
 HEADERS = ("config.h", "model.h", "fc_fmu.h")
 #: The FMI framework shared with the plant (plant_src/common).
@@ -290,8 +385,14 @@ COMMON = ("fmu_core.c", "fmu_core.h")
 
 
 def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str = "native",
-                         cc: str | None = None) -> Path:
+                         cc: str | None = None, fmi: int = 2, feedthrough: bool = False) -> Path:
     """Build the controller FMU of ``scenario`` at ``out`` (replaced atomically).
+
+    Without ``feedthrough`` the outputs at a communication point t_k are the sample at t_k from
+    the inputs held over the step that ended there (doStep from t_(k-1) computes them; no
+    output depends on an input). With ``feedthrough`` they are the sample at t_k from the
+    inputs set at t_k, computed when they are read (every output depends on every input, as
+    ModelStructure declares), and doStep from t_k commits that sample (docs/export.md).
 
     Parameters
     ----------
@@ -302,6 +403,10 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
         As `fatcosim.plant.build.build_fmu`.
     cc : str, optional
         C compiler command.
+    fmi : {2, 3}
+        FMI version (3: Float64 and Int32 variables with the FMI 2.0 build's value references).
+    feedthrough : bool
+        The direct-feedthrough variant.
 
     Returns
     -------
@@ -310,7 +415,7 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
     Raises
     ------
     ExportError
-        The scenario holds what the FMU cannot carry (`start_values`).
+        The scenario holds what the FMU cannot carry (`start_values`), or ``fmi`` is not 2 or 3.
     fatcosim.plant.build.BuildError
         The compiler failed.
     """
@@ -318,27 +423,30 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
 
     from ..plant.build import _stamp_model_description, pack_fmu
 
-    xml = model_description(scenario)  # raises ExportError first: nothing is built
+    xml = model_description(scenario, fmi, feedthrough)  # raises ExportError first: nothing is built
     xml = _stamp_model_description(xml)  # version and generationDateAndTime, as the plant's
     src = controller_dir()
     kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
     with tempfile.TemporaryDirectory(prefix="fatcosim-export-") as tmp:
         start = Path(tmp) / "fc_start.h"
-        start.write_text(start_header(scenario), encoding="ascii")
+        start.write_text(start_header(scenario, fmi=fmi, feedthrough=feedthrough),
+                         encoding="ascii")
         md = Path(tmp) / "modelDescription.xml"
         md.write_text(xml, encoding="utf-8")
         doc = Path(tmp) / "index.html"
-        doc.write_text(_documentation(xml, scenario), encoding="utf-8")
+        doc.write_text(_documentation(xml, scenario, fmi, feedthrough), encoding="utf-8")
         members = [(md, "modelDescription.xml"), (doc, "documentation/index.html")]
-        members += [(src / f, f"sources/{f}") for f in (*SOURCES, *HEADERS)]
-        members += [(src.parent / "common" / f, f"sources/{f}") for f in COMMON]
+        sources = SOURCES if fmi == 2 else tuple(s.replace("fmi2", "fmi3") for s in SOURCES)
+        common = COMMON if fmi == 2 else (*COMMON, "fmi3_unprovided.h")
+        members += [(src / f, f"sources/{f}") for f in (*sources, *HEADERS)]
+        members += [(src.parent / "common" / f, f"sources/{f}") for f in common]
         members.append((start, "sources/fc_start.h"))
         members += [(kernel / f, f"sources/{f}") for f in ("fat_kernel.c", "fat_kernel.h")]
         members += [(p, f"licenses/{p.name}") for p in sorted((src / "licenses").glob("*"))
                     if p.is_file()]
-        return pack_fmu(Path(out), (*SOURCES, str(src.parent / "common" / "fmu_core.c"),
+        return pack_fmu(Path(out), (*sources, str(src.parent / "common" / "fmu_core.c"),
                                     str(kernel / "fat_kernel.c")), members,
-                        platform=platform, cc=cc, fmi=2, model_dir=src,
+                        platform=platform, cc=cc, fmi=fmi, model_dir=src,
                         identifier=MODEL_IDENTIFIER,
                         extra=("-DFAT_EXPORT=", "-I", str(kernel), "-I", tmp))
 
@@ -349,44 +457,61 @@ def _c_double(v: float) -> str:
     return float(v).hex()  # exact
 
 
-def start_header(scenario: Scenario, with_guid: bool = True) -> str:
+def start_header(scenario: Scenario, with_guid: bool = True, fmi: int = 2,
+                 feedthrough: bool = False) -> str:
     """``fc_start.h``: the parameters' start values compiled into the FMU (an importer that
     sets no parameter runs the scenario's controller), the same as the model description's,
-    and the FMU's guid (`guid`; left out with ``with_guid=False``)."""
+    the FMU's guid (`guid` of ``fmi`` and ``feedthrough``; left out with ``with_guid=False``)
+    and FC_FEEDTHROUGH (the variant, fc_fmu.c)."""
     reals, ints = start_values(scenario)
     r = ",\\\n    ".join(f"{_c_double(reals[n])} /* {n} */" for n in REALS)
     i = ",\\\n    ".join(f"{ints[n]} /* {n} */" for n in INTEGERS)
     return ("/* Written by fatcosim export controller: the start values of scenario "
             f"{scenario.name!r}. */\n#ifndef FC_START_H\n#define FC_START_H\n#define FC_START_REALS {{\\\n    {r}}}\n"
             f"#define FC_START_INTS {{\\\n    {i}}}\n"
-            + (f'#define MODEL_GUID "{guid(scenario)}"\n' if with_guid else "") + "#endif\n")
+            + (f'#define MODEL_GUID "{guid(scenario, fmi, feedthrough)}"\n'
+               f"#define FC_FEEDTHROUGH {int(feedthrough)}\n" if with_guid else "") + "#endif\n")
 
 
-def _documentation(xml: str, scenario: Scenario) -> str:
+def _documentation(xml: str, scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
     """documentation/index.html: what the FMU is, its timing, and its variables."""
     import html
     import xml.etree.ElementTree as ET
 
     rows = []
     for v in ET.fromstring(xml).find("ModelVariables"):
-        t = next(iter(v))
+        t = v if fmi == 3 else next(iter(v))  # FMI 3.0: the element is the type
         cells = [v.get("name"), v.get("valueReference"), v.get("causality"), t.tag,
                  t.get("unit", ""), t.get("start", ""), v.get("description", "")]
         rows.append("<tr>" + "".join(f"<td>{html.escape(c or '')}</td>" for c in cells) + "</tr>")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>FatController</title></head><body>
-<h1>FatController: the FAT force-tracking impedance controller (FMI 2.0 co-simulation)</h1>
-<p>Exported by fatcosim from scenario <code>{html.escape(scenario.name)}</code>; its values are
-the parameters' start values. License: MIT (licenses/license.txt).</p>
-<p><b>Timing.</b> The controller samples every <code>h</code> seconds; each
-<code>fmi2DoStep</code> must be one sample long and start at the sample the FMU is at. The outputs
+    do_step = f"fmi{fmi}DoStep"
+    if feedthrough:
+        timing = f"""<p><b>Timing (direct feedthrough).</b> The controller samples every <code>h</code>
+seconds; each <code>{do_step}</code> must be one sample long and start at the sample the FMU is at.
+The outputs at a communication point t_k are the sample at t_k computed from the inputs set at t_k:
+they are computed when an output is read after an input was set, and <code>{do_step}</code> from
+t_k commits that sample (its weight and integrator updates) and moves to t_(k+1). Every output
+depends on every input (ModelStructure declares it; x_d and y_d are declared too, conservatively).
+A master that honours the dependencies (sets the plant's outputs of t_k, then reads tau) applies
+at t_k the torque of y(t_k), fatcosim's sequential loop; a Jacobi master reading the outputs
+before it sets the inputs gets the torque of the inputs it set last. See fatcosim's
+docs/export.md.</p>"""
+    else:
+        timing = f"""<p><b>Timing.</b> The controller samples every <code>h</code> seconds; each
+<code>{do_step}</code> must be one sample long and start at the sample the FMU is at. The outputs
 at a communication point t_k are the sample at t_k computed from the inputs held over the step
 that ended there (those set at t_(k-1)); at the start time, from the inputs set in initialization
 mode. No output depends directly on an input (ModelStructure declares no dependencies). A
 Jacobi master thus applies at t_k a torque computed from the plant's outputs of t_(k-1); a
 Gauss-Seidel master that steps the plant first and hands its new outputs to the controller
 before stepping it applies the torque of y(t_k), fatcosim's sequential loop. See fatcosim's
-docs/export.md.</p>
+docs/export.md.</p>"""
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>FatController</title></head><body>
+<h1>FatController: the FAT force-tracking impedance controller (FMI {fmi}.0 co-simulation{", direct feedthrough" if feedthrough else ""})</h1>
+<p>Exported by fatcosim from scenario <code>{html.escape(scenario.name)}</code>; its values are
+the parameters' start values. License: MIT (licenses/license.txt).</p>
+{timing}
 <table><thead><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th>
 <th>unit</th><th>start</th><th>description</th></tr></thead><tbody>
 {chr(10).join(rows)}

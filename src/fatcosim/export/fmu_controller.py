@@ -78,7 +78,12 @@ class FMUControllerLaw:
         Its controller, references and run.step define the FMU (built into a temporary folder,
         removed at exit).
     fmu : path-like, optional
-        An FMU exported before (`build_controller_fmu`) to use instead.
+        An FMU exported before (`build_controller_fmu`) to use instead (FMI 2.0 or 3.0, either
+        variant: its model description says which).
+    fmi : {2, 3}
+        The FMI version of the FMU built when ``fmu`` is not given.
+    feedthrough : bool
+        Build the direct-feedthrough variant when ``fmu`` is not given.
 
     Attributes
     ----------
@@ -95,27 +100,46 @@ class FMUControllerLaw:
 
     implementation = "fmu"
 
-    def __init__(self, scenario, fmu=None) -> None:
+    def __init__(self, scenario, fmu=None, *, fmi: int = 2, feedthrough: bool = False) -> None:
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
 
         self._tmp = None
         if fmu is None:
             self._tmp = tempfile.mkdtemp(prefix="fatcosim-fmuctl-")
             atexit.register(shutil.rmtree, self._tmp, True)
-            fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu")
+            fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu",
+                                       fmi=fmi, feedthrough=feedthrough)
         md = read_model_description(str(fmu))
         if md.generationTool != GENERATION_TOOL:
             raise ValueError(f"{fmu}: not a fatcosim controller FMU (generationTool "
                              f"{md.generationTool!r})")
+        self._fmi3 = md.fmiVersion.startswith("3")
+        # the variant the FMU declares: outputs that depend on inputs
+        self._feedthrough = any(u.dependencies for u in md.outputs)
         self._unzip = extract(str(fmu))
         atexit.register(shutil.rmtree, self._unzip, True)
-        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
-                              modelIdentifier=MODEL_IDENTIFIER, instanceName="FatController")
         #: (status, message) of everything the FMU logged
         self.log: list[tuple[int, str]] = []
-        self._cb = _callbacks(self.log)  # kept: the FMU calls back into it
-        self._fmu.instantiate(callbacks=self._cb)
+        if self._fmi3:
+            from fmpy.fmi3 import FMU3Slave
+
+            self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=self._unzip,
+                                  modelIdentifier=MODEL_IDENTIFIER, instanceName="FatController")
+            log = self.log
+
+            def log_message(env, status, category, message):
+                log.append((int(status), message.decode("utf-8", "replace")))
+
+            self._fmu.instantiate(logMessage=log_message)  # fmpy keeps the callback alive
+            self._set, self._get = self._fmu.setFloat64, self._fmu.getFloat64
+        else:
+            from fmpy.fmi2 import FMU2Slave
+
+            self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
+                                  modelIdentifier=MODEL_IDENTIFIER, instanceName="FatController")
+            self._cb = _callbacks(self.log)  # kept: the FMU calls back into it
+            self._fmu.instantiate(callbacks=self._cb)
+            self._set, self._get = self._fmu.setReal, self._fmu.getReal
         weakref.finalize(self, _free, self._fmu)
         self.h = scenario.run.step
         self._t0 = scenario.run.start_time
@@ -132,17 +156,26 @@ class FMUControllerLaw:
         f = self._fmu
         u = [m[0], m[1], m[2], m[3], m[8]]
         if self._n < 0:
-            f.setupExperiment(startTime=self._t0)
-            f.enterInitializationMode()
-            f.setReal(_IN, u)
+            if self._fmi3:
+                f.enterInitializationMode(startTime=self._t0)
+            else:
+                f.setupExperiment(startTime=self._t0)
+                f.enterInitializationMode()
+            self._set(_IN, u)
             f.exitInitializationMode()
             self._n = 0
-        else:
-            f.setReal(_IN, u)
+        elif self._feedthrough:
+            # commit the sample of t_(n-1), then the sample of t_n from the inputs set at t_n
             t_prev = self._t0 + self._n * self.h
             f.doStep(t_prev, (self._t0 + (self._n + 1) * self.h) - t_prev)
             self._n += 1
-        for name, v in zip(_NAMES, f.getReal(_OUT)):
+            self._set(_IN, u)
+        else:
+            self._set(_IN, u)
+            t_prev = self._t0 + self._n * self.h
+            f.doStep(t_prev, (self._t0 + (self._n + 1) * self.h) - t_prev)
+            self._n += 1
+        for name, v in zip(_NAMES, self._get(_OUT)):
             setattr(self, name, v)
         self.contact = self.contact != 0.0
         return self.tau1, self.tau2
