@@ -69,8 +69,9 @@ def add_parser(sub) -> None:
     e = sub.add_parser(
         "export", help="the controller as an FMU, or the closed loop as an SSP, for other tools",
         description=(
-            "controller: the scenario's FAT controller as an FMI 2.0 co-simulation FMU built from "
-            "C (the kernel fatcosim runs), inputs q1 q2 dq1 dq2 f_e, outputs tau1 tau2 f_d x_d y_d "
+            "controller: the scenario's FAT controller as an FMI 2.0 (--fmi 3: 3.0) co-simulation "
+            "FMU built from C (the kernel fatcosim runs), with --feedthrough the variant whose "
+            "outputs at t_k follow from the inputs set at t_k, inputs q1 q2 dq1 dq2 f_e, outputs tau1 tau2 f_d x_d y_d "
             "e_f and the recorded controller state, every gain, adaptation gain, basis, k'_e, x'_e, "
             "law variant, robust and sigma term and reference profile a parameter whose start value "
             "is the scenario's. ssp: an SSP archive (SystemStructure.ssd) of the plant FMU and the "
