@@ -295,3 +295,24 @@ def test_cli_fmi3_and_feedthrough(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--fmi 3" in err
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_one_framework_for_both_fmus(fat3, fat_fmu_2):
+    """The controller's FMI layer is the plant's framework: the same fmu_core.c in both FMUs'
+    sources, and the controller's own part (fc_fmu.c/h) and model never see an FMI type."""
+    import re
+
+    from fatcosim.plant.build import DEFAULT_FMU, ensure_fmu
+
+    ensure_fmu()
+    plant_core = zipfile.ZipFile(DEFAULT_FMU).read("sources/fmu_core.c")
+    for fmu in (fat3, fat_fmu_2):
+        assert zipfile.ZipFile(fmu).read("sources/fmu_core.c") == plant_core
+    src = ROOT / "plant_src"
+    for path in (src / "FatController" / "fc_fmu.c", src / "FatController" / "fc_fmu.h",
+                 src / "FatController" / "model.c", src / "FatController" / "model.h"):
+        assert not re.search(r"\bfmi[23][A-Z]|#include \"fmi", path.read_text()), path
+    # the glues hold no state machine or FMU-state code of their own
+    for glue in ("fmi2_glue.c", "fmi3_glue.c"):
+        text = (src / "FatController" / glue).read_text()
+        assert "Illegal call sequence" not in text and "memcpy" not in text
