@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from fatcosim.plant.build import build_fmu3, ensure_fmu  # noqa: E402
 from fatcosim.engine.master import run_scenario  # noqa: E402
-from fatcosim.plant.fmu import FMUPlant  # noqa: E402
+from fatcosim.plant.opening import open_plant  # noqa: E402
 from fatcosim.scenario.schema import env_parameters, load_scenario  # noqa: E402
 
 H = 1e-3
@@ -43,8 +43,8 @@ def best(fn, repeat):
 
 def time_steps(scenario, fmu, n):
     pc = scenario.plant
-    with FMUPlant(fmu, pc.parameters, variables=pc.variables, parameter_names=pc.parameter_names,
-                  environment=env_parameters(scenario)) as p:
+    with open_plant(fmu, pc.parameters, variables=pc.variables, parameter_names=pc.parameter_names,
+                    environment=env_parameters(scenario)) as p:
         p.initialize(0.0, n * H)
         step = p.step
         t0 = time.perf_counter()

@@ -8,6 +8,7 @@ import pytest
 
 from fatcosim.engine.master import run_scenario
 from fatcosim.plant.fmu import FMUPlant, PlantError
+from fatcosim.plant.opening import open_plant as open_fmu
 from fatcosim.scenario.schema import load_scenario
 from fmu_edit import rewrite_model_description
 
@@ -107,13 +108,15 @@ def test_model_exchange_only_fmu_gets_the_me_runner(fmu, tmp_path):
     me = tmp_path / "me_only.fmu"
     rewrite_model_description(fmu, me, lambda xml: re.sub(r"\s*<CoSimulation\b.*?</CoSimulation>",
                                                           "", xml, count=1, flags=re.S))
-    with FMUPlant(me) as plant:
+    with open_fmu(me) as plant:
         assert isinstance(plant, MEPlant)
+    with pytest.raises(PlantError, match="has no co-simulation interface \\(it offers Model Exchange\\)"):
+        FMUPlant(me)  # the co-simulation plant itself does not turn into another class
     neither = tmp_path / "neither.fmu"
     rewrite_model_description(me, neither, lambda xml: re.sub(
         r"\s*<ModelExchange\b.*?</ModelExchange>", "", xml, count=1, flags=re.S))
     with pytest.raises(PlantError, match="has no co-simulation interface \\(it offers none\\)"):
-        FMUPlant(neither)
+        open_fmu(neither)
 
 
 def test_contract_violations_reported_together(fmu, tmp_path):
@@ -135,12 +138,12 @@ def test_plant_freed_and_files_removed_when_the_controller_raises(fmu, monkeypat
     import fatcosim.engine.master as master
     s = load_scenario(PAPER / "4.1_ke40k.toml")
     made = []
-    real = master.FMUPlant
+    real_open = master.open_plant
 
-    class Spy(real):
-        def __init__(self, *a, **k):
-            super().__init__(*a, **k)
-            made.append(self)
+    def spy(*a, **k):
+        plant = real_open(*a, **k)
+        made.append(plant)
+        return plant
 
     calls = {"n": 0}
     ctl_class = type(master.make_controller(s).law)  # the law class the scenario's implementation uses
@@ -152,7 +155,7 @@ def test_plant_freed_and_files_removed_when_the_controller_raises(fmu, monkeypat
             raise RuntimeError("controller bug")
         return orig_step(self, t, m)
 
-    monkeypatch.setattr(master, "FMUPlant", Spy)
+    monkeypatch.setattr(master, "open_plant", spy)
     monkeypatch.setattr(ctl_class, "step", boom)
     with pytest.raises(RuntimeError, match="controller bug"):
         run_scenario(s, fmu=fmu, loop="python")  # the patched step runs in the Python loop

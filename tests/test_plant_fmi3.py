@@ -17,6 +17,7 @@ from fmpy.fmi3 import FMU3Slave
 
 from fatcosim.plant.build import C_SOURCES3, MODEL_DIR, build_fmu3, fmi_headers_dir
 from fatcosim.plant.fmu import FMUPlant, PlantError
+from fatcosim.plant.opening import open_plant
 
 OUTPUTS = ("q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e", "x_e", "k_e")
 FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
@@ -254,4 +255,4 @@ def test_fmi3_model_exchange_only_is_refused_clearly(plant3_fmu, tmp_path):
                 data = data.replace(b"<CoSimulation", b"<ModelExchange")
             zout.writestr(item, data)
     with pytest.raises(PlantError, match="offers Model Exchange only, in FMI 3.0"):
-        FMUPlant(bad)
+        open_plant(bad)  # what a run opens: the Model Exchange plant, which refuses FMI 3.0

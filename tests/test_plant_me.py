@@ -21,6 +21,7 @@ from fatcosim.engine.master import run_scenario
 from fatcosim.plant.build import MODEL_DIR, _hold_torques
 from fatcosim.plant.fmu import FMUPlant, PlantError, select_interface
 from fatcosim.plant.me import MEPlant
+from fatcosim.plant.opening import open_plant as open_fmu
 from fatcosim.scenario.schema import load_scenario
 
 from fmu_edit import rewrite_model_description
@@ -73,14 +74,15 @@ def test_fmpy_simulates_the_model_exchange_interface(plant_fmu):
 
 def test_an_me_only_fmu_gets_the_me_runner(plant_fmu, me_only_fmu):
     assert select_interface(me_only_fmu) == "me" and select_interface(plant_fmu) == "cs"
-    with FMUPlant(me_only_fmu) as p:
+    with open_fmu(me_only_fmu) as p:
         assert isinstance(p, MEPlant) and p.interface == "me" and p.rtol == 1e-8
-    with FMUPlant(plant_fmu) as p:
+    with open_fmu(plant_fmu) as p:
         assert type(p) is FMUPlant
-    with FMUPlant(plant_fmu, interface="me") as p:  # a both-interface FMU, run as ME on request
+    with open_fmu(plant_fmu, interface="me") as p:  # a both-interface FMU, run as ME on request
         assert isinstance(p, MEPlant)
+    # FMUPlant itself is the co-simulation plant and nothing else: it refuses an ME-only FMU
     with pytest.raises(PlantError, match="has no co-simulation interface .*offers Model Exchange"):
-        FMUPlant.__init__(object.__new__(FMUPlant), me_only_fmu)
+        FMUPlant(me_only_fmu)
 
 
 @pytest.mark.slow
@@ -112,7 +114,7 @@ def test_state_and_time_events(me_only_fmu):
             "xe_v[1]": 0.0, "xe_v[2]": -0.001, "xe_v[3]": -0.003,
             "xe_offset": 0.036, "xe_amplitude": 0.0}
     tau1, tau2 = _hold_torques()  # the tip stays at x0 = 0.034 m until the wall reaches it
-    with FMUPlant(me_only_fmu, rows) as p:
+    with open_fmu(me_only_fmu, rows) as p:
         y = p.initialize(0.0, 0.05)
         assert p.events == {"time": 0, "state": 0, "step": 0}
         f_e = []
@@ -124,7 +126,7 @@ def test_state_and_time_events(me_only_fmu):
         assert p.events["state"] >= 1 and max(f_e) > 0
         assert p.events["step"] == 0  # our plant never asks for one
     # a chirp's start is a time event too (its slope jumps there)
-    with FMUPlant(me_only_fmu, {**rows, "xe_chirp_amplitude": 1e-4, "xe_chirp_f0": 20.0,
+    with open_fmu(me_only_fmu, {**rows, "xe_chirp_amplitude": 1e-4, "xe_chirp_f0": 20.0,
                                 "xe_chirp_t0": 0.02}) as p:
         p.initialize(0.0, 0.05)
         for n in range(50):
@@ -133,7 +135,7 @@ def test_state_and_time_events(me_only_fmu):
 
 
 def test_me_runner_refuses_bad_steps(me_only_fmu):
-    with FMUPlant(me_only_fmu) as p:
+    with open_fmu(me_only_fmu) as p:
         p.initialize(0.0, 0.1)
         p.step(0.0, 1e-3, 0.0, 0.0)
         with pytest.raises(PlantError, match="plant is at t = 0.001"):
@@ -158,7 +160,7 @@ def test_a_binary_that_does_not_load_is_a_plant_error(plant_fmu, tmp_path, inter
         for item in zin.infolist():
             data = zin.read(item.filename)
             zout.writestr(item, b"not an ELF file" if item.filename.endswith(".so") else data)
-    with FMUPlant(bad, interface=interface) as p:
+    with open_fmu(bad, interface=interface) as p:
         assert p.interface == interface
         with pytest.raises(PlantError, match=r"no usable binary for this platform: Failed to load "
                                              r"shared library .*FingerPlant\.so") as err:
@@ -281,7 +283,7 @@ def test_a_cosimulation_instance_refuses_me_functions(open_plant):
 def _run(fmu, n=40):
     out = []
     tau1, tau2 = _hold_torques()
-    with FMUPlant(fmu, {"xe_offset": 0.0345, "xe_amplitude": 0.001}) as p:
+    with open_fmu(fmu, {"xe_offset": 0.0345, "xe_amplitude": 0.001}) as p:
         p.initialize(0.0, n * 1e-3)
         for k in range(n):
             out.append(list(p.step(k * 1e-3, 1e-3, tau1 + 0.002, tau2)))
@@ -348,7 +350,7 @@ def test_an_me_instance_is_reused_after_reset(me_only_fmu):
     """fmi2Reset brings the instance back to Instantiated; initialize then reuses it (no second
     instance) and the run repeats to the bit."""
     tau1, tau2 = _hold_torques()
-    with FMUPlant(me_only_fmu, {"xe_offset": 0.0345, "xe_amplitude": 0.001}) as p:
+    with open_fmu(me_only_fmu, {"xe_offset": 0.0345, "xe_amplitude": 0.001}) as p:
         runs = []
         for _ in range(2):
             y = [list(p.initialize(0.0, 0.02))]

@@ -39,7 +39,7 @@ def test_the_other_commands_keep_their_help_and_defaults():
 
 def test_the_model_description_is_read_once_per_process(plant_fmu, monkeypatch):
     """The parent's check and a run's plant share one read of modelDescription.xml."""
-    import fatcosim.plant.fmu as fmu
+    import fatcosim.plant.opening as fmu
     from fatcosim.engine.batch import check_plants
     from fatcosim.engine.master import open_plant
     from fatcosim.scenario.schema import load_scenario

@@ -15,7 +15,8 @@ from ..control.laws import LAWS
 from ..control.sensed import SensedController
 from ..control.sensor import ForceSensor
 from ..control.fast import FAST_LAWS
-from ..plant.fmu import FMUPlant, PlantError, interface_options
+from ..plant.fmu import FMUPlant, PlantError
+from ..plant.opening import interface_options, open_plant as open_fmu
 from .derived import MEASURED
 from .results import RunResult
 from .stops import FORCE, OUTPUT_NONFINITE, POSITION, TORQUE, TORQUE_NONFINITE, stop_reason
@@ -186,9 +187,10 @@ def implausible(metrics: dict) -> str | None:
 
 
 def open_plant(scenario: Scenario, path: Path) -> FMUPlant:
-    """The scenario's plant FMU object (loaded and checked, not yet instantiated)."""
+    """The scenario's plant FMU object (loaded and checked, not yet instantiated): an `FMUPlant`,
+    or an `MEPlant` for the Model Exchange interface (`fatcosim.plant.opening.open_plant`)."""
     pc = scenario.plant
-    return FMUPlant(path, pc.parameters, variables=pc.variables,
+    return open_fmu(path, pc.parameters, variables=pc.variables,
                     parameter_names=pc.parameter_names, environment=env_parameters(scenario),
                     **interface_options(path, pc.interface, pc.rtol))
 

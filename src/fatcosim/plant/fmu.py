@@ -14,61 +14,22 @@ import math
 import os
 import re
 import shutil
-import zipfile
-from xml.etree import ElementTree
 from pathlib import Path
-from typing import Any, Mapping, NamedTuple
+from typing import Any, Mapping
 
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from ..control.controller import MEASUREMENT_NAMES
+from .contract import (CONTRACT, CONTRACT_INPUTS, CONTRACT_OUTPUTS, ENVIRONMENT_PREFIXES,  # noqa: F401
+                       OPTIONAL_OUTPUTS, _BY_NAME, ContractVariable, PlantError, inspect_hint)
+from .opening import interface_options, read_plant_description, select_interface  # noqa: F401
 from .units import same_unit, unit_of
 
 __all__ = ["FMUPlant", "PlantError", "code_loaded", "select_interface", "interface_options", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
            "CONTRACT_OUTPUTS", "OPTIONAL_OUTPUTS", "ENVIRONMENT_PREFIXES"]
 
-#: Inputs every plant must have: joint torques [N m].
-CONTRACT_INPUTS = ("tau1", "tau2")
-#: Outputs every plant must have, in the controller's measurement order.
-CONTRACT_OUTPUTS = MEASUREMENT_NAMES
-#: Outputs a plant may have: the true wall (plots and checks only, never fed to the controller).
-OPTIONAL_OUTPUTS = ("x_e", "k_e")
-#: Our environment parameters start with these (xe_n, xe_t[i], ..., ke_phase).
-ENVIRONMENT_PREFIXES = ("xe_", "ke_")
-
-
-class ContractVariable(NamedTuple):
-    """One variable of the plant contract."""
-
-    name: str
-    causality: str  # "input" or "output"
-    unit: str
-    meaning: str
-    required: bool = True
-
-
-#: The plant contract, in the order of docs/plant-interface.md.
-CONTRACT = (
-    ContractVariable("tau1", "input", "N.m", "joint 1 torque, held over a step"),
-    ContractVariable("tau2", "input", "N.m", "joint 2 torque, held over a step"),
-    ContractVariable("q1", "output", "rad", "joint 1 angle from +x"),
-    ContractVariable("q2", "output", "rad", "joint 2 angle relative to link 1"),
-    ContractVariable("dq1", "output", "rad/s", "joint 1 velocity"),
-    ContractVariable("dq2", "output", "rad/s", "joint 2 velocity"),
-    ContractVariable("x", "output", "m", "fingertip x (wall normal)"),
-    ContractVariable("y", "output", "m", "fingertip y (along the wall)"),
-    ContractVariable("vx", "output", "m/s", "fingertip x velocity"),
-    ContractVariable("vy", "output", "m/s", "fingertip y velocity"),
-    ContractVariable("f_e", "output", "N", "contact force the finger exerts on the wall, >= 0"),
-    ContractVariable("x_e", "output", "m", "true wall location (plots only)", False),
-    ContractVariable("k_e", "output", "N/m", "true wall stiffness (plots only)", False),
-)
-_BY_NAME = {c.name: c for c in CONTRACT}
-assert tuple(c.name for c in CONTRACT if c.causality == "input") == CONTRACT_INPUTS
-assert tuple(c.name for c in CONTRACT if c.causality == "output" and c.required) == CONTRACT_OUTPUTS
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 #: The floating-point type of each FMI version, and the types our parameters may have.
@@ -79,76 +40,6 @@ _FLOAT_TYPES = {2: ("Real",), 3: ("Float64", "Float32")}
 _INDEXED = re.compile(r"(.+)\[([0-9]+)\]\Z")
 
 
-class PlantError(RuntimeError):
-    """The plant FMU is missing, unusable, or a call into it failed.
-
-    Attributes
-    ----------
-    path : Path
-        The FMU file.
-    function : str or None
-        The FMI function that failed, if any.
-    status : int or None
-        Its FMI status (3 Error, 4 Fatal).
-    problems : list of str
-        For a contract or parameter check: every problem found, one line each; ``str()``
-        is then ``"<path>: <message>: <problem>; <problem>; ..."`` and `lines` gives them one
-        a line.
-    """
-
-    def __init__(self, path, message: str, function: str | None = None, status: int | None = None,
-                 problems: list[str] | None = None) -> None:
-        self.problems = list(problems or [])
-        self.message = message
-        super().__init__(f"{path}: {message}" + (": " + "; ".join(self.problems) if self.problems else ""))
-        self.path, self.function, self.status = Path(path), function, status
-
-    def lines(self) -> list[str]:
-        """The error for a terminal: the message, then each problem on its own line."""
-        if not self.problems:
-            return [str(self)]
-        return [f"{self.path}: {self.message}:"] + [f"  - {p}" for p in self.problems]
-
-
-def inspect_hint(path) -> str:
-    """The pointer to `fatcosim inspect` that the contract errors carry."""
-    return (f"`fatcosim inspect {path}` lists the FMU's variables and drafts the "
-            "[plant.variables] table")
-
-
-def _missing_fmu_hint(path: Path) -> str:
-    """What to do about a missing FMU file: build it if it is one of ours, else check the path."""
-    from .build import DEFAULT_FMU, DEFAULT_FMU3  # the default FMUs fatcosim builds itself
-    here = Path(os.path.abspath(path))
-    if here in (Path(os.path.abspath(DEFAULT_FMU)), Path(os.path.abspath(DEFAULT_FMU3))):
-        return "run `fatcosim build` to make it"
-    return ("check plant.fmu: a relative path in a scenario file is taken from the scenario "
-            "file's folder, one given with --set from the current directory")
-
-
-def fmi_version_of(path) -> str | None:
-    """The ``fmiVersion`` attribute of an FMU's modelDescription.xml (None when absent).
-
-    Read with the standard library, so that an FMU of a version fmpy would misread (FMI 1.0)
-    is still recognised.
-
-    Raises
-    ------
-    PlantError
-        Not a zip file, or no readable modelDescription.xml in it.
-    """
-    try:
-        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
-            for _, elem in ElementTree.iterparse(fh, events=("start",)):
-                return elem.get("fmiVersion")
-    except KeyError:
-        raise PlantError(path, "not an FMU: it has no modelDescription.xml") from None
-    except (zipfile.BadZipFile, ElementTree.ParseError, OSError) as exc:
-        raise PlantError(path, f"not a readable FMU: {exc}") from exc
-    return None
-
-
-_DESCRIPTIONS: dict = {}
 _CODE_LOADED = [False]
 
 
@@ -158,80 +49,6 @@ def code_loaded() -> bool:
     child starts with a foreign FMU's code or state in its memory."""
     return _CODE_LOADED[0]
 
-
-
-def _model_description(path):
-    """fmpy's model description of the FMU at ``path``, read once per process and file version
-    (keyed by the resolved path, size and modification time; issue 24: it was read up to three
-    times a process)."""
-    path = Path(path)
-    st = path.stat()
-    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
-    md = _DESCRIPTIONS.get(key)
-    if md is None:
-        md = read_model_description(str(path), validate=False)
-        if len(_DESCRIPTIONS) > 32:
-            _DESCRIPTIONS.clear()
-        _DESCRIPTIONS[key] = md
-    return md
-
-
-def read_plant_description(path):
-    """The fmpy model description of a plant FMU, after the checks that need no contract.
-
-    Raises
-    ------
-    PlantError
-        A missing file (with the hint that fits: build ours, or check a foreign path), a
-        file that is not an FMU, FMI 1.0 or an unknown ``fmiVersion`` (only 2.0 and 3.x are
-        supported).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise PlantError(path, f"no such FMU file ({_missing_fmu_hint(path)})")
-    version = fmi_version_of(path)
-    if version is None:
-        raise PlantError(path, "the model description has no fmiVersion attribute: not an FMI "
-                               "2.0 or 3.0 FMU")
-    if version.startswith("1."):
-        raise PlantError(path, f"FMI {version} is not supported: fatcosim runs FMI 2.0 and 3.0 "
-                               "FMUs (co-simulation, or FMI 2.0 Model Exchange); export the plant "
-                               "from its tool as FMI 2.0 (or 3.0)")
-    if version != "2.0" and not version.startswith("3."):
-        raise PlantError(path, f"fmiVersion {version!r} is not an FMI version fatcosim knows "
-                               "(it runs FMI 2.0 and 3.0)")
-    try:
-        md = _model_description(path)
-    except Exception as exc:  # fmpy raises zipfile/XML errors of many kinds
-        raise PlantError(path, f"not a readable FMU: {exc}") from exc
-    return md
-
-
-def select_interface(path, interface: str | None = None) -> str:
-    """The FMI interface to drive an FMU with: ``interface`` if given ("cs" or "me"), else "cs"
-    when the FMU offers co-simulation and "me" when it offers Model Exchange only. An unreadable
-    FMU gives "cs" (the co-simulation wrapper then reports what is wrong with it)."""
-    if interface is not None:
-        if interface not in ("cs", "me"):
-            raise ValueError(f"interface must be 'cs' or 'me', not {interface!r}")
-        return interface
-    try:
-        md = _model_description(path)
-    except Exception:  # reported by FMUPlant.__init__ with the file's name
-        return "cs"
-    if md.coSimulation is None and md.modelExchange is not None:
-        return "me"
-    return "cs"
-
-
-def interface_options(path, interface: str = "auto", rtol: float | None = None) -> dict:
-    """The keyword arguments of `FMUPlant` for a scenario's ``[plant] interface`` ("auto", "cs"
-    or "me") and ``rtol``: ``interface``, and ``rtol`` when the FMU will run as Model Exchange."""
-    choice = None if interface == "auto" else interface
-    options: dict = {"interface": choice}
-    if rtol is not None and select_interface(path, choice) == "me":
-        options["rtol"] = rtol
-    return options
 
 
 def _status_name(status: int) -> str:
@@ -331,22 +148,15 @@ class FMUPlant:
         Things the user should know (wall not sent, kinematics differing, ...).
     """
 
-    #: The FMI interface this class drives: "cs" (co-simulation); `fatcosim.plant.me.MEPlant`: "me".
+    #: The FMI interface this class drives: "cs" (co-simulation); `fatcosim.plant.me.MEPlant`: "me"
+    #: (`fatcosim.plant.opening.open_plant` picks the class an FMU needs).
     interface = "cs"
     _interface_attr = "coSimulation"
-
-    def __new__(cls, path=None, *args, interface: str | None = None, **kwargs):
-        # FMUPlant(path) of an FMU that offers Model Exchange only (or interface="me") is an MEPlant
-        if cls is FMUPlant and select_interface(path, interface) == "me":
-            from .me import MEPlant
-            cls = MEPlant
-        return super().__new__(cls)
 
     def __init__(self, path, parameters: Mapping[str, float | int | bool] | None = None,
                  instance_name: str = "plant", *, variables: Mapping[str, Any] | None = None,
                  parameter_names: Mapping[str, str] | None = None,
-                 environment: Mapping[str, float | int] | None = None,
-                 interface: str | None = None) -> None:
+                 environment: Mapping[str, float | int] | None = None) -> None:
         self.path = Path(path)
         self.instance_name = instance_name
         self.log: list[tuple[str, str, str]] = []  # (status, category, message)

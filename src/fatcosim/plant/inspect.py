@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
-from .fmu import (CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, FMUPlant, PlantError, interface_options,
-                  read_plant_description)
+from .contract import CONTRACT, ENVIRONMENT_PREFIXES, ContractVariable, PlantError
+from .opening import interface_options, open_plant, read_plant_description
 from .units import unit_conversion, unit_of
 
 __all__ = ["inspect_fmu", "propose_mapping", "check_setup", "Inspection", "Proposal", "VariableRow", "PlantSetup", "Probe",
@@ -611,9 +611,9 @@ def check_setup(path, setup: PlantSetup) -> tuple[list[str], list[str]]:
     `FMUPlant`'s load-time checks (for the interface the run would drive, ``[plant] interface``)
     and the kinematics comparison; nothing of the FMU runs."""
     try:
-        plant = FMUPlant(path, setup.parameters, variables=setup.variables,
-                         parameter_names=setup.parameter_names, environment=setup.environment,
-                         **interface_options(path, setup.interface, setup.rtol))
+        plant = open_plant(path, setup.parameters, variables=setup.variables,
+                           parameter_names=setup.parameter_names, environment=setup.environment,
+                           **interface_options(path, setup.interface, setup.rtol))
     except PlantError as exc:
         return (exc.problems or [str(exc).split(": ", 1)[-1]]), []
     try:

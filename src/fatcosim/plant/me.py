@@ -2,8 +2,8 @@
 
 `MEPlant` has the interface of `fatcosim.plant.fmu.FMUPlant` (``initialize``, ``step``, ``close``,
 ``output_names``, ``y``, ``log``, ``notes``, the contract and parameter checks) and is what
-``FMUPlant(path)`` returns for an FMU that offers Model Exchange only (or for any FMU with
-``interface="me"``). The master does not see the difference.
+``open_plant(path)`` (`fatcosim.plant.opening`) returns for an FMU that offers Model Exchange
+only (or for any FMU with ``interface="me"``). The master does not see the difference.
 
 Integrator: fmpy's CVode (SUNDIALS, BDF with a dense direct solver and root finding), the
 solver fmpy's own ``simulate_fmu`` uses for Model Exchange. It is chosen over scipy because it

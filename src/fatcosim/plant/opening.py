@@ -1,0 +1,164 @@
+"""Opening a plant FMU: its model description read once and checked before any contract, the FMI
+interface chosen (co-simulation, or Model Exchange for an FMU that offers only that), and
+:func:`open_plant`, which makes the plant object of that interface (`fatcosim.plant.fmu.FMUPlant`
+or `fatcosim.plant.me.MEPlant`).
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from xml.etree import ElementTree
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .contract import PlantError
+
+__all__ = ["open_plant", "select_interface", "interface_options", "read_plant_description",
+           "fmi_version_of"]
+
+
+def _missing_fmu_hint(path: Path) -> str:
+    """What to do about a missing FMU file: build it if it is one of ours, else check the path."""
+    from .build import DEFAULT_FMU, DEFAULT_FMU3  # the default FMUs fatcosim builds itself
+    here = Path(os.path.abspath(path))
+    if here in (Path(os.path.abspath(DEFAULT_FMU)), Path(os.path.abspath(DEFAULT_FMU3))):
+        return "run `fatcosim build` to make it"
+    return ("check plant.fmu: a relative path in a scenario file is taken from the scenario "
+            "file's folder, one given with --set from the current directory")
+
+
+def fmi_version_of(path) -> str | None:
+    """The ``fmiVersion`` attribute of an FMU's modelDescription.xml (None when absent).
+
+    Read with the standard library, so that an FMU of a version fmpy would misread (FMI 1.0)
+    is still recognised.
+
+    Raises
+    ------
+    PlantError
+        Not a zip file, or no readable modelDescription.xml in it.
+    """
+    try:
+        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
+            for _, elem in ElementTree.iterparse(fh, events=("start",)):
+                return elem.get("fmiVersion")
+    except KeyError:
+        raise PlantError(path, "not an FMU: it has no modelDescription.xml") from None
+    except (zipfile.BadZipFile, ElementTree.ParseError, OSError) as exc:
+        raise PlantError(path, f"not a readable FMU: {exc}") from exc
+    return None
+
+
+_DESCRIPTIONS: dict = {}
+
+
+def _model_description(path):
+    """fmpy's model description of the FMU at ``path``, read once per process and file version
+    (keyed by the resolved path, size and modification time; issue 24: it was read up to three
+    times a process)."""
+    path = Path(path)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    md = _DESCRIPTIONS.get(key)
+    if md is None:
+        md = read_model_description(str(path), validate=False)
+        if len(_DESCRIPTIONS) > 32:
+            _DESCRIPTIONS.clear()
+        _DESCRIPTIONS[key] = md
+    return md
+
+
+def read_plant_description(path):
+    """The fmpy model description of a plant FMU, after the checks that need no contract.
+
+    Raises
+    ------
+    PlantError
+        A missing file (with the hint that fits: build ours, or check a foreign path), a
+        file that is not an FMU, FMI 1.0 or an unknown ``fmiVersion`` (only 2.0 and 3.x are
+        supported).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise PlantError(path, f"no such FMU file ({_missing_fmu_hint(path)})")
+    version = fmi_version_of(path)
+    if version is None:
+        raise PlantError(path, "the model description has no fmiVersion attribute: not an FMI "
+                               "2.0 or 3.0 FMU")
+    if version.startswith("1."):
+        raise PlantError(path, f"FMI {version} is not supported: fatcosim runs FMI 2.0 and 3.0 "
+                               "FMUs (co-simulation, or FMI 2.0 Model Exchange); export the plant "
+                               "from its tool as FMI 2.0 (or 3.0)")
+    if version != "2.0" and not version.startswith("3."):
+        raise PlantError(path, f"fmiVersion {version!r} is not an FMI version fatcosim knows "
+                               "(it runs FMI 2.0 and 3.0)")
+    try:
+        md = _model_description(path)
+    except Exception as exc:  # fmpy raises zipfile/XML errors of many kinds
+        raise PlantError(path, f"not a readable FMU: {exc}") from exc
+    return md
+
+
+def select_interface(path, interface: str | None = None) -> str:
+    """The FMI interface to drive an FMU with: ``interface`` if given ("cs" or "me"), else "cs"
+    when the FMU offers co-simulation and "me" when it offers Model Exchange only. An unreadable
+    FMU gives "cs" (the co-simulation wrapper then reports what is wrong with it)."""
+    if interface is not None:
+        if interface not in ("cs", "me"):
+            raise ValueError(f"interface must be 'cs' or 'me', not {interface!r}")
+        return interface
+    try:
+        md = _model_description(path)
+    except Exception:  # reported by FMUPlant.__init__ with the file's name
+        return "cs"
+    if md.coSimulation is None and md.modelExchange is not None:
+        return "me"
+    return "cs"
+
+
+def interface_options(path, interface: str = "auto", rtol: float | None = None) -> dict:
+    """The keyword arguments of :func:`open_plant` for a scenario's ``[plant] interface`` ("auto", "cs"
+    or "me") and ``rtol``: ``interface``, and ``rtol`` when the FMU will run as Model Exchange."""
+    choice = None if interface == "auto" else interface
+    options: dict = {"interface": choice}
+    if rtol is not None and select_interface(path, choice) == "me":
+        options["rtol"] = rtol
+    return options
+
+
+def open_plant(path, parameters=None, instance_name: str = "plant", *, interface: str | None = None,
+               **options):
+    """The plant object for an FMU, of the interface it will be driven with (loaded and checked,
+    not yet instantiated).
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` file.
+    parameters, instance_name
+        As `fatcosim.plant.fmu.FMUPlant`.
+    interface : {"cs", "me"} or None
+        The FMI interface (:func:`select_interface`): None picks co-simulation when the FMU
+        offers it, else Model Exchange.
+    **options
+        The other keyword arguments of `fatcosim.plant.fmu.FMUPlant` (``variables``,
+        ``parameter_names``, ``environment``), and for Model Exchange those of
+        `fatcosim.plant.me.MEPlant` (``rtol``, ``max_solver_steps``).
+
+    Returns
+    -------
+    FMUPlant or MEPlant
+        An `FMUPlant` for co-simulation, an `MEPlant` for Model Exchange.
+
+    Raises
+    ------
+    PlantError
+        The FMU is missing, unreadable, has not the interface, or does not meet the contract.
+    """
+    if select_interface(path, interface) == "me":
+        from .me import MEPlant
+        return MEPlant(path, parameters, instance_name, **options)
+    from .fmu import FMUPlant
+    return FMUPlant(path, parameters, instance_name, **options)
