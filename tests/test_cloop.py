@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fatcosim import native
 from fatcosim.engine import cloop
 from fatcosim.engine.master import make_controller, open_plant, run_scenario, run_stream
 from fatcosim.scenario.schema import load_scenario
@@ -265,8 +266,7 @@ def test_a_library_whose_layout_differs_is_refused_naming_the_fields():
 
 
 def test_without_the_loop_library_the_python_loop_runs_and_says_why(plant_fmu, tmp_path, monkeypatch):
-    from fatcosim.control import fast
-    fast.load_kernel()  # the kernel is loaded already (a process that ran before); the loop cannot be built
+    native.fat_kernel()  # the kernel is loaded already (a process that ran before); the loop cannot be built
     monkeypatch.setattr(cloop, "_run", None)
     monkeypatch.setenv("FATCOSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("CC", "no-such-compiler")

@@ -59,6 +59,8 @@ def _scenario(path: Path, implementation: str = "fast"):
 
 def _make(cls, s):
     r = s.references
+    if cls is FastFATController:
+        return cls(s.controller, r.x_d, r.y_d, r.f_d, s.run.step, kernel=native.fat_kernel)
     return cls(s.controller, r.x_d, r.y_d, r.f_d, s.run.step)
 
 
@@ -230,12 +232,12 @@ def test_unknown_profile_kinds_are_evaluated_in_python():
     r = s.references
     times, meas = _trace(s)
     refs = [_Wrapped(r.x_d), _Wrapped(r.y_d), _Wrapped(r.f_d)]
-    b = FastFATController(s.controller, *refs, s.run.step)
+    b = FastFATController(s.controller, *refs, s.run.step, kernel=native.fat_kernel)
     assert [k for k, _ in b._given] == [0, 3, 6]
     got = _replay(b, times, meas)
-    native = _replay(_make(FastFATController, s), times, meas)
+    by_kernel = _replay(_make(FastFATController, s), times, meas)
     for k in got:
-        assert np.array_equal(got[k], native[k]), k
+        assert np.array_equal(got[k], by_kernel[k]), k
 
 
 def test_patched_profile_code_reaches_the_run(monkeypatch):
@@ -273,7 +275,7 @@ def test_profiles_in_any_time_order(k):
     f_d = profiles[k]
     s = load_scenario(PAPER[0])
     r = s.references
-    ctl = FastFATController(s.controller, r.x_d, r.y_d, f_d, s.run.step)
+    ctl = FastFATController(s.controller, r.x_d, r.y_d, f_d, s.run.step, kernel=native.fat_kernel)
     assert ctl._given == []  # evaluated by the kernel
     m = [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 5.0]
     rng = np.random.default_rng(k)
@@ -292,7 +294,7 @@ def test_profile_derivatives_reach_the_kernel():
     r = s.references
     x_d = profiles[1]
     a = FATController(s.controller, x_d, r.y_d, profiles[1], s.run.step)
-    b = FastFATController(s.controller, x_d, r.y_d, profiles[1], s.run.step)
+    b = FastFATController(s.controller, x_d, r.y_d, profiles[1], s.run.step, kernel=native.fat_kernel)
     m = [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 0.0]
     for t in np.linspace(0.0, tt[-1], 300).tolist():  # free space: xr_ddot from x_d''
         a.step(t, m), b.step(t, m)
@@ -343,8 +345,23 @@ def test_broken_source_is_a_build_error_naming_the_line(tmp_path, monkeypatch):
     assert not (tmp_path / "k.so").exists() and not list(tmp_path.glob(".*.part"))
 
 
+def test_the_control_layer_compiles_nothing_itself():
+    """control/fast.py binds the kernel native.py builds: importing it and the laws does not
+    import fatcosim.native, and a controller given no kernel says where one comes from."""
+    import subprocess
+    import sys
+    code = ("import sys, fatcosim.control.fast, fatcosim.control.laws\n"
+            "print('fatcosim.native' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    s = load_scenario(PAPER[0])
+    r = s.references
+    with pytest.raises(fast.KernelUnavailable, match="no C kernel given .*fatcosim.native.fat_kernel"):
+        FastFATController(s.controller, r.x_d, r.y_d, r.f_d, s.run.step)
+
+
 def test_without_a_compiler_the_reference_runs_with_a_warning(tmp_path, monkeypatch):
-    monkeypatch.setattr(fast, "_kernel", None)
+    monkeypatch.setattr(native, "_fat_step", None)
     monkeypatch.setenv("FATCOSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("CC", "no-such-compiler")
     s = load_scenario(PAPER[0])

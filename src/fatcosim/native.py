@@ -41,7 +41,7 @@ from typing import Callable
 from .atomic import replacing
 
 __all__ = ["NativeBuildError", "CLibrary", "LIBRARIES", "CFLAGS", "cache_dir", "find_compiler", "sha256",
-           "fmi_headers_dir", "library"]
+           "fmi_headers_dir", "library", "fat_kernel"]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -221,6 +221,30 @@ LIBRARIES = {
 def library(name: str) -> CLibrary:
     """The library called ``name`` (a key of :data:`LIBRARIES`)."""
     return LIBRARIES[name]
+
+
+_fat_step = None
+
+
+def fat_kernel():
+    """The fast controller's compiled sample ``fat_step`` (`fatcosim.control.fast`), built on
+    first use and loaded once per process, its struct layout checked against the ctypes mirror
+    (`fatcosim.control.fast.layout_checks`): the ``kernel`` of `fatcosim.control.fast.FastFATController`.
+
+    Raises
+    ------
+    fatcosim.control.fast.KernelUnavailable
+        No C compiler, a failed build, or a library whose struct layout differs from ours.
+    """
+    global _fat_step
+    if _fat_step is None:
+        from .control import fast
+        try:
+            lib = library("fat_kernel").load("fat_layout", fast.layout_checks())
+        except NativeBuildError as exc:
+            raise fast.KernelUnavailable(f"the fast controller's C kernel is unavailable: {exc}") from None
+        _fat_step = fast.bind_kernel(lib)
+    return _fat_step
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,7 +12,8 @@ numpy calls on 11-element arrays among them, each about 1 us), which no
 pure-Python rewrite removes; numba would add a dependency and a JIT warm-up of
 seconds to every fresh process; C needs only the compiler the plant needs
 anyway, builds in a fraction of a second once per machine (cached, see
-`fatcosim.native`) and costs one foreign call per sample.
+`fatcosim.native`, which compiles and loads it: `fatcosim.native.fat_kernel` is the ``kernel``
+the constructor takes; this module only binds it) and costs one foreign call per sample.
 
 Why a ``ctypes.Structure``: the controller *is* the kernel's state. The
 attributes the master reads after each sample (``x_d``, ``e_f``, ``z_x``, ...)
@@ -35,7 +36,7 @@ from .basis import FourierBasis
 from .controller import MEASUREMENT_NAMES, FATController
 from .impedance import FreeSpaceAxis
 
-__all__ = ["FastFATController", "FastWeights", "KernelUnavailable", "load_kernel",
+__all__ = ["FastFATController", "FastWeights", "KernelUnavailable", "layout_checks", "bind_kernel",
            "make_fast_controller", "make_fast_impedance_controller", "FAST_LAWS"]
 
 _D, _I = ctypes.c_double, ctypes.c_int32
@@ -84,33 +85,29 @@ _STATE_FIELDS = [
 _C_NAME = {"t_contact_": "t_contact", "contact_": "contact"}
 
 
-_kernel = None
+def layout_checks() -> list[tuple[str, int]]:
+    """The ``(name, offset or size)`` pairs of the ctypes mirror (`FastFATController`, its
+    profiles), which the compiled kernel's ``fat_layout`` must return alike
+    (`fatcosim.native.CLibrary.load`)."""
+    checks = [("sizeof", ctypes.sizeof(FastFATController)), ("sizeof.prof", ctypes.sizeof(_Profile))]
+    checks += [(_C_NAME.get(n, n), getattr(FastFATController, n).offset) for n, _ in _STATE_FIELDS]
+    checks += [("prof." + n, getattr(_Profile, n).offset) for n, _ in _Profile._fields_]
+    return checks
 
 
-def load_kernel():
-    """The compiled kernel's ``fat_step`` (built on first use; once per process).
+def bind_kernel(lib):
+    """The kernel's ``fat_step(state *)`` of a loaded library, typed for ctypes.
 
-    Raises
-    ------
-    KernelUnavailable
-        No C compiler, a failed build, or a library whose struct layout differs from ours.
+    Parameters
+    ----------
+    lib : ctypes.PyDLL
+        The compiled ``fat_kernel`` library (`fatcosim.native.fat_kernel` builds and loads it;
+        a PyDLL: the call keeps the GIL, since releasing and taking it back for a 0.3 us call
+        that never calls into Python costs about 70 ns, 8 % of a sample).
     """
-    global _kernel
-    if _kernel is None:
-        from ..native import NativeBuildError, library
-        checks = [("sizeof", ctypes.sizeof(FastFATController)), ("sizeof.prof", ctypes.sizeof(_Profile))]
-        checks += [(_C_NAME.get(n, n), getattr(FastFATController, n).offset) for n, _ in _STATE_FIELDS]
-        checks += [("prof." + n, getattr(_Profile, n).offset) for n, _ in _Profile._fields_]
-        try:
-            # PyDLL: the call keeps the GIL (releasing and taking it back for a 0.3 us call that
-            # never calls into Python costs about 70 ns, 8 % of a sample)
-            lib = library("fat_kernel").load("fat_layout", checks)
-        except NativeBuildError as exc:
-            raise KernelUnavailable(f"the fast controller's C kernel is unavailable: {exc}") from None
-        step = lib.fat_step
-        step.argtypes, step.restype = [ctypes.c_void_p], ctypes.c_int
-        _kernel = step
-    return _kernel
+    step = lib.fat_step
+    step.argtypes, step.restype = [ctypes.c_void_p], ctypes.c_int
+    return step
 
 
 #: The methods whose arithmetic the kernel repeats, per profile class.
@@ -191,6 +188,9 @@ class FastFATController(ctypes.Structure):
     ----------
     config, x_d, y_d, f_d, h, contact_threshold
         As `FATController`.
+    kernel : callable
+        ``kernel()`` returns the compiled sample ``fat_step`` (`fatcosim.native.fat_kernel`:
+        the control layer compiles nothing itself) or raises `KernelUnavailable`.
 
     Attributes
     ----------
@@ -205,7 +205,8 @@ class FastFATController(ctypes.Structure):
     Raises
     ------
     KernelUnavailable
-        If the C kernel cannot be built or loaded (see `make_fast_controller` for the fallback).
+        If no kernel is given, or it cannot be built or loaded (see `make_fast_controller` for
+        the fallback).
     ValueError
         For the same bad configurations as `FATController`.
     """
@@ -213,9 +214,13 @@ class FastFATController(ctypes.Structure):
     _fields_ = _STATE_FIELDS
     implementation = "fast"
 
-    def __init__(self, config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0) -> None:
+    def __init__(self, config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0, *,
+                 kernel=None) -> None:
         super().__init__()
-        self._step = load_kernel()
+        if kernel is None:
+            raise KernelUnavailable("no C kernel given (kernel=fatcosim.native.fat_kernel builds "
+                                    "and loads it)")
+        self._step = kernel()
         self._addr = ctypes.addressof(self)
         c = self.config = config
         self.refs = (x_d, y_d, f_d)
@@ -322,24 +327,28 @@ class FastFATController(ctypes.Structure):
         return self.tau1, self.tau2
 
 
-def make_fast_controller(config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0):
-    """A `FastFATController`, or the reference `FATController` with a warning when the C kernel is unavailable."""
+def make_fast_controller(config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0, *,
+                         kernel=None):
+    """A `FastFATController` on ``kernel`` (as its constructor), or the reference `FATController`
+    with a warning when the C kernel is unavailable."""
     try:
-        return FastFATController(config, x_d, y_d, f_d, h, contact_threshold)
+        return FastFATController(config, x_d, y_d, f_d, h, contact_threshold, kernel=kernel)
     except KernelUnavailable as exc:
         warnings.warn(f"{exc}; using the reference controller (same results, about 10x slower "
                       "per sample)", RuntimeWarning, stacklevel=2)
         return FATController(config, x_d, y_d, f_d, h, contact_threshold)
 
 
-def make_fast_impedance_controller(config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0):
+def make_fast_impedance_controller(config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0, *,
+                                   kernel=None):
     """B0 (``controller.law = "impedance"``, `fatcosim.control.laws.impedance_controller`) on the
     kernel: the fast FAT controller with every adaptation gain Q^-1 set to 0."""
     zero = dataclasses.replace(config.adaptation, Q1=0.0, Q2=0.0, Q3=0.0, Q4=0.0, Q6=0.0, Q6v=0.0, Q7v=0.0)
     return make_fast_controller(dataclasses.replace(config, adaptation=zero), x_d, y_d, f_d, h,
-                                contact_threshold)
+                                contact_threshold, kernel=kernel)
 
 
 #: ``controller.law`` -> the constructor of its kernel-backed controller, for the laws that have
-#: one (the others, B1 and B2, run in Python whatever ``controller.implementation`` says).
+#: one (the others, B1 and B2, run in Python whatever ``controller.implementation`` says); the
+#: caller passes ``kernel`` (`fatcosim.engine.master.make_controller`: `fatcosim.native.fat_kernel`).
 FAST_LAWS = {"fat": make_fast_controller, "impedance": make_fast_impedance_controller}

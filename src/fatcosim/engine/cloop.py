@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from ..control.fast import FastFATController, KernelUnavailable, load_kernel
+from ..control.fast import FastFATController, KernelUnavailable
 from ..control.sensed import SensedController
 from ..plant.fmu import FMUPlant
 from .derived import MEASURED
@@ -111,8 +111,9 @@ def why_not(ctl, plant) -> str | None:
     if type(plant) is not FMUPlant or plant.interface != "cs":
         return "the plant is not a co-simulation FMU driven by FMUPlant"
     try:
+        from ..native import fat_kernel  # compiled and loaded by native.py, not by control/
         load_loop()
-        load_kernel()
+        fat_kernel()
     except (LoopUnavailable, KernelUnavailable) as exc:
         return str(exc)
     return None
@@ -167,7 +168,7 @@ class CLoop:
         if plant._in_scale is not None:
             L.has_in_scale, L.in_scale[:] = 1, plant._in_scale
         L.fmi_version, L.n_out = plant.fmi_version, plant._n_out
-        L.ctl, L.ctl_step = ctypes.addressof(self.law), _address(load_kernel())
+        L.ctl, L.ctl_step = ctypes.addressof(self.law), _address(self.law._step)  # its kernel
         L.f_m = ctl.f_m
         L.t0, L.h, L.N, L.n = t0, h, N, 0
         L.max_f, L.max_tau, L.max_pos = limits

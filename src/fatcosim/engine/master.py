@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from array import array
 import time as _time
@@ -49,8 +50,9 @@ def make_controller(scenario: Scenario) -> SensedController:
     r, c, h = scenario.references, scenario.controller, scenario.run.step
     sensor = ForceSensor(scenario.sensor, h)
     make = LAWS[c.law]
-    if c.implementation == "fast":
-        make = FAST_LAWS.get(c.law, make)
+    if c.implementation == "fast" and c.law in FAST_LAWS:
+        from ..native import fat_kernel  # the kernel is compiled and loaded here, not in control/
+        make = functools.partial(FAST_LAWS[c.law], kernel=fat_kernel)
     if c.implementation == "fmu":  # the exported controller FMU (docs/export.md)
         from ..export.fmu_controller import FMUControllerLaw
         law = FMUControllerLaw(scenario)
