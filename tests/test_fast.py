@@ -6,9 +6,9 @@ replayed into both controllers (so that both see the same inputs at every sample
 - **agreement**: every output (torques and every attribute the master records) agrees
   with the reference to 1e-12 of that signal's largest magnitude over the run (for the
   backward difference xr_ddot, of xr_dot / h: the magnitude of what it is computed from);
-- **exactness**: with the reference's only two rounding differences replaced by the
-  kernel's (numpy hands its dot products to BLAS, which sums in its own order; CPython's
-  math.hypot is not libm's), the two agree bit for bit. So any slip in transcribing an
+- **exactness**: the reference given the kernel's two roundings through its own ``dot`` and
+  ``hypot`` parameters (numpy hands its dot products to BLAS, which sums in its own order;
+  CPython's math.hypot is not libm's) agrees with the kernel bit for bit. So any slip in transcribing an
   equation shows as a difference here, however small.
 
 The paper-gain scenarios (600,000 steps at 1 us; paper-gains/ and paper-gains-TF1/) are cut
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import math
+import functools
 import shutil
 from pathlib import Path
 
@@ -29,9 +29,10 @@ import numpy as np
 import pytest
 
 from fatcosim import native
-from fatcosim.control import adaptive, controller, fast
+from fatcosim.control import fast
 from fatcosim.control.controller import FATController
 from fatcosim.control.fast import FastFATController
+from fatcosim.control.laws import LAWS
 from fatcosim.engine.master import make_controller, run_scenario
 from fatcosim.plant.fmu import CONTRACT_OUTPUTS
 from fatcosim.scenario.profiles import Chirp, Profile, Sine
@@ -89,44 +90,33 @@ def _libm_hypot():
     lib = ctypes.CDLL(ctypes.util.find_library("m"))
     f = lib.hypot
     f.argtypes, f.restype = [ctypes.c_double] * 2, ctypes.c_double
-    return f
+    return lambda a, b: f(a, b)
 
 
 def _seqdot(a, b) -> float:
+    """a . b summed in index order, as the kernel's loops sum."""
     acc = 0.0
     for x, y in zip(np.ravel(a).tolist(), np.ravel(b).tolist()):
         acc += x * y
     return acc
 
 
-def _kernel_rounding(monkeypatch) -> None:
-    """Make the reference round like the kernel: sequential dot products, libm's hypot."""
-    hyp = _libm_hypot()
-    fake_math = type("math", (), {k: staticmethod(getattr(math, k)) for k in dir(math)
-                                  if not k.startswith("_")})
-    fake_math.hypot = staticmethod(lambda a, b: hyp(a, b))
-    monkeypatch.setattr(controller, "math", fake_math)
+#: The kernel's two roundings, for the reference's ``dot`` and ``hypot`` (FATController): its sums
+#: in index order (numpy hands its dot products to BLAS, which sums in its own order) and libm's
+#: hypot (CPython's math.hypot is its own). Only these reductions are supplied: the weights'
+#: arithmetic is the reference's own code.
+KERNEL_ROUNDING = {"dot": _seqdot, "hypot": _libm_hypot()}
 
-    def compensators(self, z, e_f):
-        v = np.array([_seqdot(row, z) for row in self._M])
-        self._v = v
-        w6z = float(v[self._m]) if self.varying else self._w6
-        return _seqdot(self._omega_coef, v), -self.k_f * w6z * e_f / self.k_e_guess
 
-    def norm(self):
-        return math.sqrt(_seqdot(self._M, self._M) + self._w6 * self._w6)
-
-    def stiffness_norm(self):
-        return abs(self._w6) if not self.varying else math.sqrt(_seqdot(self._M[self._m], self._M[self._m]))
-
-    monkeypatch.setattr(adaptive.FATWeights, "compensators", compensators)
-    monkeypatch.setattr(adaptive.FATWeights, "norm", norm)
-    monkeypatch.setattr(adaptive.FATWeights, "stiffness_norm", stiffness_norm)
+def _reference(s, rounding=None):
+    """The reference controller of a scenario, rounding as numpy/CPython do or as ``rounding``."""
+    r = s.references
+    return FATController(s.controller, r.x_d, r.y_d, r.f_d, s.run.step, **(rounding or {}))
 
 
 @pytest.mark.parametrize("path", PAPER + EXAMPLES + [pytest.param(p, marks=pytest.mark.slow) for p in PAPER_GAINS],
                          ids=lambda p: f"{p.parent.name}/{p.stem}")
-def test_fast_agrees_with_the_reference(path, monkeypatch):
+def test_fast_agrees_with_the_reference(path):
     s = _scenario(path)
     times, meas = _trace(s)
     got = _replay(_make(FastFATController, s), times, meas)
@@ -140,9 +130,7 @@ def test_fast_agrees_with_the_reference(path, monkeypatch):
             scale = max(scale, np.max(np.abs(want["xr_dot"])) / s.run.step)
         err = np.max(np.abs(got[k] - w))
         assert err <= AGREEMENT * scale, f"{k}: max difference {err:.3g}, scale {scale:.3g}"
-    with monkeypatch.context() as mp:
-        _kernel_rounding(mp)
-        exact = _replay(_make(FATController, s), times, meas)
+    exact = _replay(_reference(s, KERNEL_ROUNDING), times, meas)
     for k, w in exact.items():
         assert np.array_equal(got[k], w), f"{k}: {np.max(np.abs(got[k] - w)):.3g} with the kernel's rounding"
 
@@ -152,8 +140,10 @@ def test_closed_loop_is_bit_identical_with_the_kernels_rounding(path, monkeypatc
     """In closed loop the plant feeds every ulp back; with the reference rounding like the
     kernel, whole runs (every recorded column) are identical."""
     fast_run = run_scenario(_scenario(path, "fast"))
-    _kernel_rounding(monkeypatch)
-    ref_run = run_scenario(_scenario(path, "reference"))
+    ref = _scenario(path, "reference")
+    assert ref.controller.law == "fat"
+    monkeypatch.setitem(LAWS, "fat", functools.partial(FATController, **KERNEL_ROUNDING))
+    ref_run = run_scenario(ref)
     assert fast_run.metrics["steps"] == ref_run.metrics["steps"]
     for k, v in ref_run.columns.items():
         np.testing.assert_array_equal(fast_run.columns[k], v, err_msg=k)

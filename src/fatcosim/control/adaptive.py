@@ -47,10 +47,16 @@ class FATWeights:
         sigma-modification constant (32) of the linear laws, 0 for the plain laws (10), (36).
     sigma6 : float, optional
         sigma of the stiffness law (the paper's sigma_k in (32)); default ``sigma``.
+    dot : callable, optional
+        ``dot(a, b) -> float`` of two 1-D arrays: the sums of the compensators and the norms
+        (``M Z`` row by row, the Omega sum, ||W||). Default (None): numpy's ``@`` and ``vdot``,
+        which hand them to BLAS and its order of summation. The C kernel sums in index order;
+        tests/test_fast.py passes such a ``dot`` to compare the two bit for bit.
     """
 
     def __init__(self, variant: str, n: int, b_d: float, k_d: float, k_f: float,
-                 k_e_guess: float, Q: dict, sigma: float = 0.0, sigma6: float | None = None) -> None:
+                 k_e_guess: float, Q: dict, sigma: float = 0.0, sigma6: float | None = None,
+                 dot=None) -> None:
         if variant not in LINEAR_LAWS:
             raise ValueError(f"unknown variant {variant!r}; expected one of {sorted(LINEAR_LAWS)}")
         laws = LINEAR_LAWS[variant]
@@ -82,6 +88,7 @@ class FATWeights:
         self._q_sigma = np.append(q * self.sigma, [self.q6 * self.sigma6] * (rows - m))
         self._h = None
         self._v = np.zeros(rows)  # M @ Z at the last sample
+        self._dot = dot
 
     @property
     def w6(self) -> np.ndarray:
@@ -90,10 +97,11 @@ class FATWeights:
 
     def compensators(self, z: np.ndarray, e_f: float) -> tuple[float, float]:
         """(sum of the linear Omegas, the stiffness Omega) at this sample, from the current weights."""
-        v = self._M @ z
+        dot = self._dot
+        v = self._M @ z if dot is None else np.array([dot(row, z) for row in self._M])
         self._v = v
         # (9), (35): Omega1..4 (, Omega7v) = s c W_i.Z / k'_e
-        omega_lin = float(self._omega_coef @ v)
+        omega_lin = float(self._omega_coef @ v) if dot is None else dot(self._omega_coef, v)
         # (9): Omega6 = -k_f W6 e_f / k'_e; (35): Omega6v = -k_f (W6v . Z) e_f / k'_e
         w6z = float(v[self._m]) if self.varying else self._w6
         return omega_lin, -self.k_f * w6z * e_f / self.k_e_guess
@@ -142,12 +150,17 @@ class FATWeights:
 
     def norm(self) -> float:
         """Euclidean norm of all weights together."""
-        return float(np.sqrt(np.vdot(self._M, self._M) + self._w6 * self._w6))
+        M = self._M
+        mm = np.vdot(M, M) if self._dot is None else self._dot(M.ravel(), M.ravel())
+        return float(np.sqrt(mm + self._w6 * self._w6))
 
     def stiffness_norm(self) -> float:
         """|W6| or ||W6v||: the stiffness weight, whose law (10)/(36) integrates e_f^2 and so
         drifts one way for as long as any force error remains, unless sigma (32) is on."""
-        return abs(self._w6) if not self.varying else float(np.sqrt(np.vdot(self._M[self._m], self._M[self._m])))
+        if not self.varying:
+            return abs(self._w6)
+        dot = np.vdot if self._dot is None else self._dot
+        return float(np.sqrt(dot(self._M[self._m], self._M[self._m])))
 
     def as_dict(self) -> dict[str, np.ndarray]:
         """Copies of the weights by the paper's names (W1..W4, W6 or W6v, W7v)."""

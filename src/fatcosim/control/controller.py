@@ -45,6 +45,12 @@ class FATController:
     contact_threshold : float
         Contact is latched at the first sample with f_e > this [N]; 0 (the
         default) is the paper's latch. A noisy sensor needs more (baselines.md (N1)).
+    dot : callable, optional
+        The weights' sums (`FATWeights`'s ``dot``); default numpy's (BLAS order).
+    hypot : callable, optional
+        ``hypot(a, b)`` of the norms in (58); default ``math.hypot`` (CPython's own, not
+        libm's). With the C kernel's two (index-order sums, libm's hypot) the reference computes
+        what `fatcosim.control.fast.FastFATController` computes, to the bit (tests/test_fast.py).
 
     Attributes
     ----------
@@ -58,8 +64,10 @@ class FATController:
         Values of the last sample, for recording and plots.
     """
 
-    def __init__(self, config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0) -> None:
+    def __init__(self, config, x_d, y_d, f_d, h: float, contact_threshold: float = 0.0, *,
+                 dot=None, hypot=math.hypot) -> None:
         self.config = c = config
+        self._hypot = hypot
         self.h = float(h)
         self.contact_threshold = float(contact_threshold)
         self.refs = (x_d, y_d, f_d)
@@ -68,7 +76,7 @@ class FATController:
         self.weights = FATWeights(
             c.variant, c.n_basis, b_d=c.B_d[0], k_d=c.K_d[0], k_f=c.k_f, k_e_guess=c.k_e_guess,
             Q={"Q1": a.Q1, "Q2": a.Q2, "Q3": a.Q3, "Q4": a.Q4, "Q6": a.Q6, "Q6v": a.Q6v, "Q7v": a.Q7v},
-            sigma=a.sigma, sigma6=a.sigma6)
+            sigma=a.sigma, sigma6=a.sigma6, dot=dot)
         self.free_x = FreeSpaceAxis(c.M_d[0], c.B_d[0], c.K_d[0], c.free_space_root[0])
         self.free_y = FreeSpaceAxis(c.M_d[1], c.B_d[1], c.K_d[1], c.free_space_root[1])
         self.l1, self.l2 = c.kinematics.l1, c.kinematics.l2
@@ -154,9 +162,10 @@ class FATController:
             xr_dot, xr_ddot = self.free_x.reference(x - x_d, vx - xd_dot, xd_dot, xd_ddot, f_e, self.h)
         # (58)
         z_x, z_y = vx - xr_dot, vy - yr_dot
-        xr_ddot_norm = math.hypot(xr_ddot, yr_ddot)
-        x_dot_norm = math.hypot(vx, vy)
-        xr_dot_norm = math.hypot(xr_dot, yr_dot)
+        hypot = self._hypot
+        xr_ddot_norm = hypot(xr_ddot, yr_ddot)
+        x_dot_norm = hypot(vx, vy)
+        xr_dot_norm = hypot(xr_dot, yr_dot)
         K, K1, K2, K3, dz = self._gains_x
         # (57), F_e = [f_e, 0]
         fx = control_force(z_x, f_e, K, K1, K2, K3, dz, xr_ddot_norm, x_dot_norm, xr_dot_norm)
