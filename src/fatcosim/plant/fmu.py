@@ -262,7 +262,7 @@ class FMUPlant:
     def _guess(self, contract_name: str) -> str | None:
         """The FMU variable `fatcosim inspect` would propose for a contract name, if any."""
         if not hasattr(self, "_proposals"):
-            from .inspect import propose_mapping  # the same guesses as `fatcosim inspect`
+            from .guess import propose_mapping  # the same guesses as `fatcosim inspect`
             self._proposals = {p.contract.name: p.fmu_name
                                for p in propose_mapping(self.model_description)}
         guess = self._proposals.get(contract_name)
