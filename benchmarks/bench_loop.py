@@ -31,6 +31,7 @@ seconds of one whole case (600,000 steps) against fmpy's bare loop over the same
 from __future__ import annotations
 
 import argparse
+import functools
 import ctypes
 import math
 import os
@@ -148,7 +149,9 @@ def in_process(fmu_path: Path, N: int, R: int) -> dict[str, tuple[float, float]]
     meas = list(zip(*(trace[n].tolist() for n in CONTRACT_OUTPUTS)))  # Python floats, as the master passes
     times = trace["time"].tolist()
     r = s.references
-    for name, cls in (("controller, reference", FATController), ("controller, fast", FastFATController)):
+    from fatcosim.native import fat_kernel
+    fast = functools.partial(FastFATController, kernel=fat_kernel)
+    for name, cls in (("controller, reference", FATController), ("controller, fast", fast)):
         def controller_only(cls=cls):
             step = cls(s.controller, r.x_d, r.y_d, r.f_d, H).step  # the law alone, no sensor layer
             for n in range(N):
