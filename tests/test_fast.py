@@ -6,9 +6,9 @@ replayed into both controllers (so that both see the same inputs at every sample
 - **agreement**: every output (torques and every attribute the master records) agrees
   with the reference to 1e-12 of that signal's largest magnitude over the run (for the
   backward difference xr_ddot, of xr_dot / h: the magnitude of what it is computed from);
-- **exactness**: with the reference's only two rounding differences replaced by the
-  kernel's (numpy hands its dot products to BLAS, which sums in its own order; CPython's
-  math.hypot is not libm's), the two agree bit for bit. So any slip in transcribing an
+- **exactness**: the reference given the kernel's two roundings through its own ``dot`` and
+  ``hypot`` parameters (numpy hands its dot products to BLAS, which sums in its own order;
+  CPython's math.hypot is not libm's) agrees with the kernel bit for bit. So any slip in transcribing an
   equation shows as a difference here, however small.
 
 The paper-gain scenarios (600,000 steps at 1 us; paper-gains/ and paper-gains-TF1/) are cut
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import math
+import functools
 import shutil
 from pathlib import Path
 
@@ -29,9 +29,10 @@ import numpy as np
 import pytest
 
 from fatcosim import native
-from fatcosim.control import adaptive, controller, fast
+from fatcosim.control import fast
 from fatcosim.control.controller import FATController
 from fatcosim.control.fast import FastFATController
+from fatcosim.control.laws import LAWS
 from fatcosim.engine.master import make_controller, run_scenario
 from fatcosim.plant.fmu import CONTRACT_OUTPUTS
 from fatcosim.scenario.profiles import Chirp, Profile, Sine
@@ -59,6 +60,8 @@ def _scenario(path: Path, implementation: str = "fast"):
 
 def _make(cls, s):
     r = s.references
+    if cls is FastFATController:
+        return cls(s.controller, r.x_d, r.y_d, r.f_d, s.run.step, kernel=native.fat_kernel)
     return cls(s.controller, r.x_d, r.y_d, r.f_d, s.run.step)
 
 
@@ -87,44 +90,33 @@ def _libm_hypot():
     lib = ctypes.CDLL(ctypes.util.find_library("m"))
     f = lib.hypot
     f.argtypes, f.restype = [ctypes.c_double] * 2, ctypes.c_double
-    return f
+    return lambda a, b: f(a, b)
 
 
 def _seqdot(a, b) -> float:
+    """a . b summed in index order, as the kernel's loops sum."""
     acc = 0.0
     for x, y in zip(np.ravel(a).tolist(), np.ravel(b).tolist()):
         acc += x * y
     return acc
 
 
-def _kernel_rounding(monkeypatch) -> None:
-    """Make the reference round like the kernel: sequential dot products, libm's hypot."""
-    hyp = _libm_hypot()
-    fake_math = type("math", (), {k: staticmethod(getattr(math, k)) for k in dir(math)
-                                  if not k.startswith("_")})
-    fake_math.hypot = staticmethod(lambda a, b: hyp(a, b))
-    monkeypatch.setattr(controller, "math", fake_math)
+#: The kernel's two roundings, for the reference's ``dot`` and ``hypot`` (FATController): its sums
+#: in index order (numpy hands its dot products to BLAS, which sums in its own order) and libm's
+#: hypot (CPython's math.hypot is its own). Only these reductions are supplied: the weights'
+#: arithmetic is the reference's own code.
+KERNEL_ROUNDING = {"dot": _seqdot, "hypot": _libm_hypot()}
 
-    def compensators(self, z, e_f):
-        v = np.array([_seqdot(row, z) for row in self._M])
-        self._v = v
-        w6z = float(v[self._m]) if self.varying else self._w6
-        return _seqdot(self._omega_coef, v), -self.k_f * w6z * e_f / self.k_e_guess
 
-    def norm(self):
-        return math.sqrt(_seqdot(self._M, self._M) + self._w6 * self._w6)
-
-    def stiffness_norm(self):
-        return abs(self._w6) if not self.varying else math.sqrt(_seqdot(self._M[self._m], self._M[self._m]))
-
-    monkeypatch.setattr(adaptive.FATWeights, "compensators", compensators)
-    monkeypatch.setattr(adaptive.FATWeights, "norm", norm)
-    monkeypatch.setattr(adaptive.FATWeights, "stiffness_norm", stiffness_norm)
+def _reference(s, rounding=None):
+    """The reference controller of a scenario, rounding as numpy/CPython do or as ``rounding``."""
+    r = s.references
+    return FATController(s.controller, r.x_d, r.y_d, r.f_d, s.run.step, **(rounding or {}))
 
 
 @pytest.mark.parametrize("path", PAPER + EXAMPLES + [pytest.param(p, marks=pytest.mark.slow) for p in PAPER_GAINS],
                          ids=lambda p: f"{p.parent.name}/{p.stem}")
-def test_fast_agrees_with_the_reference(path, monkeypatch):
+def test_fast_agrees_with_the_reference(path):
     s = _scenario(path)
     times, meas = _trace(s)
     got = _replay(_make(FastFATController, s), times, meas)
@@ -138,9 +130,7 @@ def test_fast_agrees_with_the_reference(path, monkeypatch):
             scale = max(scale, np.max(np.abs(want["xr_dot"])) / s.run.step)
         err = np.max(np.abs(got[k] - w))
         assert err <= AGREEMENT * scale, f"{k}: max difference {err:.3g}, scale {scale:.3g}"
-    with monkeypatch.context() as mp:
-        _kernel_rounding(mp)
-        exact = _replay(_make(FATController, s), times, meas)
+    exact = _replay(_reference(s, KERNEL_ROUNDING), times, meas)
     for k, w in exact.items():
         assert np.array_equal(got[k], w), f"{k}: {np.max(np.abs(got[k] - w)):.3g} with the kernel's rounding"
 
@@ -150,8 +140,10 @@ def test_closed_loop_is_bit_identical_with_the_kernels_rounding(path, monkeypatc
     """In closed loop the plant feeds every ulp back; with the reference rounding like the
     kernel, whole runs (every recorded column) are identical."""
     fast_run = run_scenario(_scenario(path, "fast"))
-    _kernel_rounding(monkeypatch)
-    ref_run = run_scenario(_scenario(path, "reference"))
+    ref = _scenario(path, "reference")
+    assert ref.controller.law == "fat"
+    monkeypatch.setitem(LAWS, "fat", functools.partial(FATController, **KERNEL_ROUNDING))
+    ref_run = run_scenario(ref)
     assert fast_run.metrics["steps"] == ref_run.metrics["steps"]
     for k, v in ref_run.columns.items():
         np.testing.assert_array_equal(fast_run.columns[k], v, err_msg=k)
@@ -230,12 +222,12 @@ def test_unknown_profile_kinds_are_evaluated_in_python():
     r = s.references
     times, meas = _trace(s)
     refs = [_Wrapped(r.x_d), _Wrapped(r.y_d), _Wrapped(r.f_d)]
-    b = FastFATController(s.controller, *refs, s.run.step)
+    b = FastFATController(s.controller, *refs, s.run.step, kernel=native.fat_kernel)
     assert [k for k, _ in b._given] == [0, 3, 6]
     got = _replay(b, times, meas)
-    native = _replay(_make(FastFATController, s), times, meas)
+    by_kernel = _replay(_make(FastFATController, s), times, meas)
     for k in got:
-        assert np.array_equal(got[k], native[k]), k
+        assert np.array_equal(got[k], by_kernel[k]), k
 
 
 def test_patched_profile_code_reaches_the_run(monkeypatch):
@@ -273,7 +265,7 @@ def test_profiles_in_any_time_order(k):
     f_d = profiles[k]
     s = load_scenario(PAPER[0])
     r = s.references
-    ctl = FastFATController(s.controller, r.x_d, r.y_d, f_d, s.run.step)
+    ctl = FastFATController(s.controller, r.x_d, r.y_d, f_d, s.run.step, kernel=native.fat_kernel)
     assert ctl._given == []  # evaluated by the kernel
     m = [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 5.0]
     rng = np.random.default_rng(k)
@@ -292,7 +284,7 @@ def test_profile_derivatives_reach_the_kernel():
     r = s.references
     x_d = profiles[1]
     a = FATController(s.controller, x_d, r.y_d, profiles[1], s.run.step)
-    b = FastFATController(s.controller, x_d, r.y_d, profiles[1], s.run.step)
+    b = FastFATController(s.controller, x_d, r.y_d, profiles[1], s.run.step, kernel=native.fat_kernel)
     m = [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 0.0]
     for t in np.linspace(0.0, tt[-1], 300).tolist():  # free space: xr_ddot from x_d''
         a.step(t, m), b.step(t, m)
@@ -343,8 +335,23 @@ def test_broken_source_is_a_build_error_naming_the_line(tmp_path, monkeypatch):
     assert not (tmp_path / "k.so").exists() and not list(tmp_path.glob(".*.part"))
 
 
+def test_the_control_layer_compiles_nothing_itself():
+    """control/fast.py binds the kernel native.py builds: importing it and the laws does not
+    import fatcosim.native, and a controller given no kernel says where one comes from."""
+    import subprocess
+    import sys
+    code = ("import sys, fatcosim.control.fast, fatcosim.control.laws\n"
+            "print('fatcosim.native' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    s = load_scenario(PAPER[0])
+    r = s.references
+    with pytest.raises(fast.KernelUnavailable, match="no C kernel given .*fatcosim.native.fat_kernel"):
+        FastFATController(s.controller, r.x_d, r.y_d, r.f_d, s.run.step)
+
+
 def test_without_a_compiler_the_reference_runs_with_a_warning(tmp_path, monkeypatch):
-    monkeypatch.setattr(fast, "_kernel", None)
+    monkeypatch.setattr(native, "_fat_step", None)
     monkeypatch.setenv("FATCOSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("CC", "no-such-compiler")
     s = load_scenario(PAPER[0])

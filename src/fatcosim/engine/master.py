@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from array import array
 import time as _time
@@ -15,7 +16,8 @@ from ..control.laws import LAWS
 from ..control.sensed import SensedController
 from ..control.sensor import ForceSensor
 from ..control.fast import FAST_LAWS
-from ..plant.fmu import FMUPlant, PlantError, interface_options
+from ..plant.fmu import FMUPlant, PlantError
+from ..plant.opening import interface_options, open_plant as open_fmu
 from .derived import MEASURED
 from .results import RunResult
 from .stops import FORCE, OUTPUT_NONFINITE, POSITION, TORQUE, TORQUE_NONFINITE, stop_reason
@@ -48,8 +50,9 @@ def make_controller(scenario: Scenario) -> SensedController:
     r, c, h = scenario.references, scenario.controller, scenario.run.step
     sensor = ForceSensor(scenario.sensor, h)
     make = LAWS[c.law]
-    if c.implementation == "fast":
-        make = FAST_LAWS.get(c.law, make)
+    if c.implementation == "fast" and c.law in FAST_LAWS:
+        from ..native import fat_kernel  # the kernel is compiled and loaded here, not in control/
+        make = functools.partial(FAST_LAWS[c.law], kernel=fat_kernel)
     if c.implementation == "fmu":  # the exported controller FMU (docs/export.md)
         from ..export.fmu_controller import FMUControllerLaw
         law = FMUControllerLaw(scenario)
@@ -186,9 +189,10 @@ def implausible(metrics: dict) -> str | None:
 
 
 def open_plant(scenario: Scenario, path: Path) -> FMUPlant:
-    """The scenario's plant FMU object (loaded and checked, not yet instantiated)."""
+    """The scenario's plant FMU object (loaded and checked, not yet instantiated): an `FMUPlant`,
+    or an `MEPlant` for the Model Exchange interface (`fatcosim.plant.opening.open_plant`)."""
     pc = scenario.plant
-    return FMUPlant(path, pc.parameters, variables=pc.variables,
+    return open_fmu(path, pc.parameters, variables=pc.variables,
                     parameter_names=pc.parameter_names, environment=env_parameters(scenario),
                     **interface_options(path, pc.interface, pc.rtol))
 
