@@ -1,6 +1,11 @@
 """Start-up and many-run cost of whole fatcosim commands against their peers (issue 24).
 
 Run: nice python benchmarks/bench_startup.py [--repeat R] [--only NAME ...] [--tune-budget N]
+     [--before SRC]
+
+``--before SRC`` (a ``src`` folder of another checkout, e.g. main's) adds every fatcosim command
+run on that tree as well, interleaved with this tree's in each round, and prints the ratios
+of both: a before/after table from one run, on the same load.
 
 Every figure is a whole process started from here, measured side by side in this one run
 with the repetitions interleaved (one of each kind, then the next round), so that a busy
@@ -21,8 +26,15 @@ The five ratios of the issue and their goals:
    ``run`` without plots (wall), goal <= 1.5;
 4. ``tune``: ``fatcosim tune 4.1_ke10k --param controller.k_f=5:300:log --param
    controller.adaptation.Q1=0.5:500:log --budget 400 --jobs 2``, wall, against 400 x the loop
-   time of one run of 4.1_ke10k (``us_per_step x (steps + 1)`` of its metrics.json, a
-   ``fatcosim run --no-plots`` in the same round) / 2 cores, goal <= 2;
+   time of one run (``us_per_step x (steps + 1)`` of its metrics.json, a ``fatcosim run
+   --no-plots`` in the same round) / 2 cores, goal <= 2. Since issue 21 a tune continues every
+   member to a hold horizon (3 s for the paper's 0.6 s runs) and reruns the best over the hold
+   and its perturbations at the end (the verify step), so two ratios are printed: **4a** the
+   issue's original definition, ``tune --hold 0`` against 400 x the loop of a 0.6 s run
+   (no hold: a member is the 0.6 s run the reference counts), and **4b** the default tune
+   (hold to 3 s, verify) against 400 x the loop of the same scenario run to 3 s (what each
+   member now simulates; the verify's few runs are left in the numerator, they are the tune's
+   own cost);
 5. ``sweep200``: a 200-point ``fatcosim sweep --jobs 2`` of 4.1_ke40k (0.6 s at 1 ms each), runs
    per second, against an fmpy + ``dask.bag`` script (``dask.bag.from_sequence(...).map(one)
    .compute(scheduler="processes", num_workers=2)``, each run ``simulate_fmu`` on the same FMU
@@ -46,8 +58,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 S40 = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 S10 = ROOT / "scenarios" / "paper" / "4.1_ke10k.toml"
-ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-ENV["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + ENV.get("PYTHONPATH", "")
+BASE_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
+def tree_env(src: Path) -> dict:
+    """The environment of a fatcosim command run on the source tree ``src``."""
+    return {**BASE_ENV, "PYTHONPATH": str(src) + os.pathsep + BASE_ENV.get("PYTHONPATH", "")}
+
+
+ENV = tree_env(ROOT / "src")
 FATCOSIM = [sys.executable, "-c", "import sys; from fatcosim.cli import main; sys.exit(main())"]
 
 FMPY_SCRIPT = """\
@@ -88,11 +107,11 @@ if __name__ == "__main__":
 """
 
 
-def measure(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+def measure(cmd: list[str], env: dict | None = None) -> tuple[float, float, subprocess.CompletedProcess]:
     """(CPU of the process and its waited-for descendants, wall) of one command."""
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     w0 = time.perf_counter()
-    p = subprocess.run(cmd, env=ENV, capture_output=True, text=True, cwd=tempfile.gettempdir())
+    p = subprocess.run(cmd, env=env or ENV, capture_output=True, text=True, cwd=tempfile.gettempdir())
     wall = time.perf_counter() - w0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if p.returncode not in (0, 1):
@@ -106,17 +125,23 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="+", default=None,
                     choices=("run", "plots", "sweep2", "tune", "sweep200"), help="only these ratios")
     ap.add_argument("--tune-budget", type=int, default=400)
+    ap.add_argument("--before", type=Path, default=None, metavar="SRC",
+                    help="also run every fatcosim command on this src folder (e.g. main's), interleaved")
     ap.add_argument("--sweep-runs", type=int, default=200)
     a = ap.parse_args(argv)
     want = set(a.only or ("run", "plots", "sweep2", "tune", "sweep200"))
 
+    trees = {"": ROOT / "src"}
+    if a.before is not None:
+        trees = {"before: ": a.before.resolve(), "after: ": ROOT / "src"}
     sys.path.insert(0, str(ROOT / "src"))
     from fatcosim.plant.build import ensure_fmu
     from fatcosim.scenario.schema import env_parameters, load_scenario
 
     fmu = str(ensure_fmu())
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "src")], env=ENV,
-                   stdout=subprocess.DEVNULL, check=False)
+    for src in trees.values():
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], env=tree_env(src),
+                       stdout=subprocess.DEVNULL, check=False)
     s = load_scenario(S40)
     sv = {**env_parameters(s), **s.plant.parameters}
     fmpy_arg = json.dumps({"fmu": fmu, "stop": 1.0, "h": 1e-3, "sv": sv})
@@ -131,41 +156,49 @@ def main(argv=None) -> int:
         def fat(*args: str, out: str) -> list[str]:
             return FATCOSIM + [*args, "--out", str(tmp / out)]
 
-        kinds = {}
-        if want & {"run", "plots", "sweep2"}:
-            kinds["run --no-plots"] = lambda i: fat("run", str(S40), "--set", "run.stop_time=1", "--no-plots",
-                                                    "--quiet", out=f"np{i}")
+        kinds = {}  # label -> (command maker, environment)
         if "run" in want:
-            kinds["fmpy script"] = lambda i: [sys.executable, str(tmp / "peer_fmpy.py"), fmpy_arg]
-        if "plots" in want:
-            kinds["run with plots"] = lambda i: fat("run", str(S40), "--set", "run.stop_time=1", "--quiet",
-                                                    out=f"p{i}")
-        if "sweep2" in want:
-            kinds["sweep 2 points --jobs 2"] = lambda i: fat("sweep", str(S40), "--grid", "controller.k_f=30,40",
-                                                             "--jobs", "2", out=f"sw{i}")
-        if "tune" in want:
-            kinds["run 4.1_ke10k --no-plots"] = lambda i: fat("run", str(S10), "--no-plots", "--quiet",
-                                                              out=f"k10_{i}")
-            kinds[f"tune --budget {a.tune_budget} --jobs 2"] = lambda i: fat(
-                "tune", str(S10), "--param", "controller.k_f=5:300:log", "--param",
-                "controller.adaptation.Q1=0.5:500:log", "--budget", str(a.tune_budget), "--jobs", "2",
-                "--seed", "1", out=f"tu{i}")
+            kinds["fmpy script"] = (lambda i: [sys.executable, str(tmp / "peer_fmpy.py"), fmpy_arg], ENV)
         if "sweep200" in want:
-            kinds[f"sweep {a.sweep_runs} points --jobs 2"] = lambda i: fat(
-                "sweep", str(S40), "--grid", f"controller.k_f={ks}", "--jobs", "2", out=f"s200_{i}")
-            kinds[f"fmpy + dask.bag, {a.sweep_runs} runs"] = lambda i: [sys.executable, str(tmp / "peer_bag.py"),
-                                                                         bag_arg]
+            kinds[f"fmpy + dask.bag, {a.sweep_runs} runs"] = (
+                lambda i: [sys.executable, str(tmp / "peer_bag.py"), bag_arg], ENV)
+        for tag, src in trees.items():
+            env, t = tree_env(src), tag.split(":")[0]
+            if want & {"run", "plots", "sweep2"}:
+                kinds[tag + "run --no-plots"] = (lambda i, t=t: fat("run", str(S40), "--set", "run.stop_time=1",
+                                                                    "--no-plots", "--quiet", out=f"np{t}{i}"), env)
+            if "plots" in want:
+                kinds[tag + "run with plots"] = (lambda i, t=t: fat("run", str(S40), "--set", "run.stop_time=1",
+                                                                    "--quiet", out=f"p{t}{i}"), env)
+            if "sweep2" in want:
+                kinds[tag + "sweep 2 points --jobs 2"] = (lambda i, t=t: fat(
+                    "sweep", str(S40), "--grid", "controller.k_f=30,40", "--jobs", "2", out=f"sw{t}{i}"), env)
+            if "tune" in want:
+                kinds[tag + "run 4.1_ke10k --no-plots"] = (lambda i, t=t: fat(
+                    "run", str(S10), "--no-plots", "--quiet", out=f"k10{t}_{i}"), env)
+                kinds[tag + "run 4.1_ke10k to 3 s --no-plots"] = (lambda i, t=t: fat(
+                    "run", str(S10), "--set", "run.stop_time=3", "--no-plots", "--quiet", out=f"k10h{t}_{i}"), env)
+                for hold in ("0", None):
+                    kinds[tag + f"tune --budget {a.tune_budget} --jobs 2" + (" --hold 0" if hold else "")] = (
+                        lambda i, t=t, hold=hold: fat(
+                            "tune", str(S10), "--param", "controller.k_f=5:300:log", "--param",
+                            "controller.adaptation.Q1=0.5:500:log", "--budget", str(a.tune_budget), "--jobs", "2",
+                            "--seed", "1", *(("--hold", hold) if hold else ()), out=f"tu{t}{hold}{i}"), env)
+            if "sweep200" in want:
+                kinds[tag + f"sweep {a.sweep_runs} points --jobs 2"] = (lambda i, t=t: fat(
+                    "sweep", str(S40), "--grid", f"controller.k_f={ks}", "--jobs", "2", out=f"s200{t}_{i}"), env)
         cpu = {k: [] for k in kinds}
         wall = {k: [] for k in kinds}
-        loop10 = []
+        loop = {k: [] for k in kinds}  # loop time of a run [s]
         for i in range(a.repeat):
-            for k, make in kinds.items():
-                c, w, _ = measure(make(i))
+            for k, (make, env) in kinds.items():
+                cmd = make(i)
+                c, w, _ = measure(cmd, env)
                 cpu[k].append(c)
                 wall[k].append(w)
-                if k.startswith("run 4.1_ke10k"):
-                    m = json.loads((tmp / f"k10_{i}" / "4.1_ke10k" / "metrics.json").read_text())
-                    loop10.append(m["us_per_step"] * 1e-6 * (m["steps"] + 1))
+                if "4.1_ke10k" in k:
+                    m = json.loads((Path(cmd[-1]) / "4.1_ke10k" / "metrics.json").read_text())
+                    loop[k].append(m["us_per_step"] * 1e-6 * (m["steps"] + 1))
                 print(f"  round {i + 1}: {k}: cpu {c:.2f} s, wall {w:.2f} s", file=sys.stderr, flush=True)
 
     med = statistics.median
@@ -181,22 +214,30 @@ def main(argv=None) -> int:
         rs = [x / y for x, y in zip(num, den)]  # per round, side by side
         print(f"{label:<62} {med(rs):7.2f} {min(rs):5.2f}-{max(rs):<5.2f} {goal:>7} {note}")
 
-    if "run" in want:
-        ratio("1. run --no-plots CPU / fmpy script CPU", cpu["run --no-plots"], cpu["fmpy script"], "<= 1.2")
-    if "plots" in want:
-        ratio("2. run with plots CPU / run --no-plots CPU", cpu["run with plots"], cpu["run --no-plots"], "<= 1.5")
-    if "sweep2" in want:
-        ratio("3. sweep 2 points --jobs 2 wall / run --no-plots wall", wall["sweep 2 points --jobs 2"],
-              wall["run --no-plots"], "<= 1.5")
-    if "tune" in want:
-        t = wall[f"tune --budget {a.tune_budget} --jobs 2"]
-        ref = [a.tune_budget * x / 2 for x in loop10]
-        ratio(f"4. tune wall / ({a.tune_budget} x one run's loop / 2)", t, ref, "<= 2",
-              f"(loop of one run: {1e3 * med(loop10):.1f} ms)")
-    if "sweep200" in want:
-        ours, peer = wall[f"sweep {a.sweep_runs} points --jobs 2"], wall[f"fmpy + dask.bag, {a.sweep_runs} runs"]
-        ratio(f"5. sweep runs/s / fmpy + dask.bag runs/s", peer, ours, ">= 1",
-              f"({a.sweep_runs / med(ours):.1f} against {a.sweep_runs / med(peer):.1f} runs/s)")
+    for tag in trees:
+        if tag:
+            print(f"-- {tag[:-2]} ({trees[tag]})")
+        if "run" in want:
+            ratio("1. run --no-plots CPU / fmpy script CPU", cpu[tag + "run --no-plots"], cpu["fmpy script"],
+                  "<= 1.2")
+        if "plots" in want:
+            ratio("2. run with plots CPU / run --no-plots CPU", cpu[tag + "run with plots"],
+                  cpu[tag + "run --no-plots"], "<= 1.5")
+        if "sweep2" in want:
+            ratio("3. sweep 2 points --jobs 2 wall / run --no-plots wall", wall[tag + "sweep 2 points --jobs 2"],
+                  wall[tag + "run --no-plots"], "<= 1.5")
+        if "tune" in want:
+            tu = tag + f"tune --budget {a.tune_budget} --jobs 2"
+            l06, l3 = loop[tag + "run 4.1_ke10k --no-plots"], loop[tag + "run 4.1_ke10k to 3 s --no-plots"]
+            ratio(f"4a. tune --hold 0 wall / ({a.tune_budget} x 0.6 s run's loop / 2)", wall[tu + " --hold 0"],
+                  [a.tune_budget * x / 2 for x in l06], "<= 2", f"(loop: {1e3 * med(l06):.1f} ms)")
+            ratio(f"4b. tune (hold 3 s, verify) wall / ({a.tune_budget} x 3 s run's loop / 2)", wall[tu],
+                  [a.tune_budget * x / 2 for x in l3], "<= 2", f"(loop: {1e3 * med(l3):.1f} ms)")
+        if "sweep200" in want:
+            ours, peer = wall[tag + f"sweep {a.sweep_runs} points --jobs 2"], wall[f"fmpy + dask.bag, {a.sweep_runs} runs"]
+            ratio("5. sweep runs/s / fmpy + dask.bag runs/s", peer, ours, ">= 1",
+                  f"({a.sweep_runs / med(ours):.1f} against {a.sweep_runs / med(peer):.1f} runs/s)")
+    print(f"load average at the end: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     return 0
 
 

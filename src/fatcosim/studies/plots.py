@@ -29,6 +29,8 @@ __all__ = [
     "DPI",
     "FIGSIZE",
     "X_E_MISSING",
+    "minmax_indices",
+    "place_axes",
 ]
 
 #: Resolution of saved PNG files [dots per inch].
@@ -72,6 +74,54 @@ _SIGNAL_LABELS = {
 # --------------------------------------------------------------------------
 
 
+def minmax_indices(y: np.ndarray, columns: int) -> np.ndarray:
+    """Indices of the samples that keep a trace's look when drawn ``columns`` pixels wide.
+
+    The samples are cut into ``columns`` runs of ``k = ceil(n / columns)`` consecutive ones (a
+    pixel column each: the time grid is uniform, ``t = t0 + n h``); of each run the first sample,
+    the smallest and the largest finite ones, and the first NaN if it has one (a break of the
+    line stays a break), plus the last sample, in time order. A line through them covers in
+    every pixel column the range the full trace covers there.
+
+    Parameters
+    ----------
+    y : 1-D array
+        The samples.
+    columns : int
+        How many pixel columns the trace is drawn on (>= 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique indices into ``y``; all of them when ``y`` has no more than
+        ``4 * columns`` samples.
+    """
+    y = np.asarray(y, dtype=float)
+    n = y.size
+    if n <= 4 * columns:
+        return np.arange(n)
+    k = -(-n // columns)
+    rows = -(-n // k)
+    pad = rows * k - n
+    nan = np.isnan(y)
+    lo = np.concatenate([np.where(nan, np.inf, y), np.full(pad, np.inf)]).reshape(rows, k)
+    hi = np.concatenate([np.where(nan, -np.inf, y), np.full(pad, -np.inf)]).reshape(rows, k)
+    base = np.arange(rows) * k
+    keep = [base, base + lo.argmin(axis=1), base + hi.argmax(axis=1), [n - 1]]
+    nan_rows = np.concatenate([nan, np.zeros(pad, bool)]).reshape(rows, k)
+    has_nan = nan_rows.any(axis=1)
+    keep.append(base[has_nan] + nan_rows[has_nan].argmax(axis=1))
+    idx = np.unique(np.concatenate(keep))
+    return idx[idx < n]
+
+
+def _plot(ax, t: np.ndarray, y: np.ndarray, *args, **kwargs):
+    """``ax.plot(t, y, ...)`` of a long trace through its `minmax_indices` for the figure's width."""
+    columns = max(1, int(ax.figure.get_figwidth() * DPI))
+    i = minmax_indices(y, columns)
+    return ax.plot(t[i], y[i], *args, **kwargs) if i.size < y.size else ax.plot(t, y, *args, **kwargs)
+
+
 def _fit_time_axis(ax, t: np.ndarray) -> None:
     """Set the x axis to the finite time range of the data (left alone when there is none)."""
     if t.size and np.any(np.isfinite(t)):
@@ -102,19 +152,106 @@ def save(fig: Figure, path: str | Path) -> Path:
     return path
 
 
-def _new_figure(nrows: int, *, sharex: bool = True) -> tuple[Figure, list]:
-    fig = Figure(figsize=FIGSIZE, layout="tight")
+def _new_figure(nrows: int, *, sharex: bool = True, layout: str | None = "tight") -> tuple[Figure, list]:
+    """A figure of ``nrows`` stacked axes; ``layout=None``: placed by `place_axes` in `_finish`."""
+    fig = Figure(figsize=FIGSIZE, layout=layout)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
     return fig, list(axes)
 
 
 def _finish(fig: Figure, title: str, path: str | Path | None) -> Figure:
-    if title:
-        fig.suptitle(title)
+    suptitle = fig.suptitle(title) if title else None
+    if fig.get_layout_engine() is None:
+        place_axes(fig, suptitle)
     if path is not None:
         save(fig, path)
     return fig
+
+
+# a gap [pt] kept between texts and between a text and the figure's edge
+_GAP_PT = 4.0
+# a line of text is this many times its font size high (matplotlib's default linespacing 1.2)
+_LINE = 1.25
+
+
+def _text_size(renderer, text) -> tuple[float, float]:
+    """(width, height) [px] of a text artist's string in its font, measured without drawing; the
+    height is that of a line of the font (ascender to descender: "x" and "Xg" take the same)."""
+    s = text.get_text()
+    if not s or not text.get_visible():
+        return 0.0, 0.0
+    w = renderer.get_text_width_height_descent(s, text.get_fontproperties(), ismath=False)[0]
+    return w, renderer.points_to_pixels(_LINE * text.get_fontsize())
+
+
+def place_axes(fig: Figure, suptitle=None) -> None:
+    """Place a column of axes with margins computed from what stands around them.
+
+    What ``layout="tight"`` finds by rendering the figure once more, measured from the font
+    metrics of the strings alone (``renderer.get_text_width_height_descent``, no drawing): the
+    left margin from the widest y tick label and the y label, the right margin from the widest
+    legend placed right of its axes (``bbox_to_anchor`` beyond the axes), the top from the
+    suptitle and the first axes' title, the bottom from the x tick labels and the x label, the
+    gaps between axes from the titles and offset texts between them. Saves one render of a
+    figure (docs/performance.md, issue 24).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure with an Agg canvas and one column of axes (`_new_figure` with ``layout=None``),
+        drawn on already (limits, legends, labels and titles set).
+    suptitle : matplotlib.text.Text, optional
+        The figure's title, if it has one.
+    """
+    renderer = fig.canvas.get_renderer()
+    px = fig.dpi  # pixels per inch of the measurements
+    W, H = fig.get_size_inches()
+    gap = _GAP_PT / 72.0
+    axes = fig.axes
+    left = right = 0.0
+    for ax in axes:
+        ax.get_ylim()  # settle autoscaling before the tick labels are formatted
+        lo, hi = sorted(ax.get_ylim())
+        locs = [v for v in ax.yaxis.get_majorticklocs() if lo - 1e-12 * abs(hi - lo) <= v <= hi + 1e-12 * abs(hi - lo)]
+        labels = ax.yaxis.get_major_formatter().format_ticks(locs) if locs else []
+        prop = ax.yaxis.get_major_ticks()[0].label1.get_fontproperties() if labels else None
+        tick_w = max((renderer.get_text_width_height_descent(s, prop, ismath="TeX" if "$" in s else False)[0]
+                      for s in labels), default=0.0) / px
+        tick_len = (ax.yaxis.get_major_ticks()[0].get_tick_padding() if labels else 0.0) / 72.0
+        label_h = _text_size(renderer, ax.yaxis.label)[1] / px
+        left = max(left, gap + label_h + ax.yaxis.labelpad / 72.0 + tick_w + tick_len + gap)
+        leg = ax.get_legend()
+        if leg is not None and leg.get_bbox_to_anchor().x0 > ax.bbox.x1:
+            # the legend's own width (its texts, handles, paddings) plus its anchor's offset
+            leg_w = leg.get_window_extent(renderer).width / px
+            fs = leg.get_texts()[0].get_fontsize() if leg.get_texts() else 10.0
+            right = max(right, leg_w + leg.borderaxespad * fs / 72.0 + 0.015 * W + gap)
+    right = max(right, gap + 0.1)  # room for the last x tick label's half
+    # the suptitle hangs from y = 0.98 (matplotlib's default, va="top")
+    top = gap + (0.02 * H + _text_size(renderer, suptitle)[1] / px if suptitle is not None else 0.0)
+    top += _title_height(renderer, axes[0], px)
+    bottom_ax = axes[-1]
+    xt_h = max(_text_size(renderer, bottom_ax.xaxis.get_major_ticks()[0].label1)[1] / px,
+               bottom_ax.xaxis.get_major_ticks()[0].label1.get_fontsize() / 72.0)
+    bottom = (gap + _text_size(renderer, bottom_ax.xaxis.label)[1] / px + bottom_ax.xaxis.labelpad / 72.0
+              + xt_h + bottom_ax.xaxis.get_major_ticks()[0].get_tick_padding() / 72.0 + gap)
+    between = max([_title_height(renderer, ax, px) for ax in axes[1:]] + [0.0]) + 2 * gap
+    n = len(axes)
+    plot_h = H - top - bottom
+    ax_h = (plot_h - (n - 1) * between) / n
+    fig.subplots_adjust(left=left / W, right=1.0 - right / W, top=1.0 - top / H, bottom=bottom / H,
+                        hspace=between / ax_h if n > 1 else 0.0)
+
+
+def _title_height(renderer, ax, px: float) -> float:
+    """Height [inch] above an axes: its title (any of the three, measured in the centre title's
+    font, the largest of the defaults) or its y offset text (``1e-5``), and a pad."""
+    hs = [ax.title.get_fontsize() for loc in ("left", "center", "right") if ax.get_title(loc)]
+    if ax.yaxis.get_major_formatter().get_offset():
+        hs.append(ax.yaxis.get_offset_text().get_fontsize())
+    h = _LINE * max(hs, default=0.0) / 72.0
+    return h + 6.0 / 72.0 if h else 0.0
 
 
 def _col(columns: Mapping, name: str) -> np.ndarray:
@@ -278,10 +415,10 @@ def force_figure(
     """
     t, f_e, f_d, e_f = _cols(columns, "time", "f_e", "f_d", "e_f")
     window = _window(t_eval, t)
-    fig, (ax_f, ax_e) = _new_figure(2)
+    fig, (ax_f, ax_e) = _new_figure(2, layout=None)
 
-    ax_f.plot(t, f_e, color=_C_MEAS, label="f_e [N]")
-    ax_f.plot(t, f_d, _REF_STYLE, color=_C_REF, label="f_d [N]")
+    _plot(ax_f, t, f_e, color=_C_MEAS, label="f_e [N]")
+    _plot(ax_f, t, f_d, _REF_STYLE, color=_C_REF, label="f_d [N]")
     ax_f.set_ylabel("force [N]")
     # legends and the metrics line stand outside the axes: nothing covers a curve or the peak
     ax_f.legend(**_OUTSIDE_LEGEND)
@@ -289,7 +426,7 @@ def force_figure(
 
     _shade(ax_e, window)
     ax_e.axhline(0.0, color="0.5", linewidth=0.8)
-    ax_e.plot(t, e_f, color=_C_MEAS, label="e_f = f_e - f_d [N]")
+    _plot(ax_e, t, e_f, color=_C_MEAS, label="e_f = f_e - f_d [N]")
     ax_e.set_xlabel("time [s]")
     ax_e.set_ylabel("e_f [N]")
     ax_e.grid(True)
@@ -374,18 +511,18 @@ def position_figure(
     t, x, y, x_d, y_d, e_y = _cols(columns, "time", "x", "y", "x_d", "y_d", "e_y")
     x_e = _optional(columns, "x_e", t.size)
     xd5 = force_consistent_xd(columns)
-    fig, (ax_x, ax_y, ax_ey) = _new_figure(3)
+    fig, (ax_x, ax_y, ax_ey) = _new_figure(3, layout=None)
 
-    ax_x.plot(t, x, color=_C_MEAS, label="x [m]")
+    _plot(ax_x, t, x, color=_C_MEAS, label="x [m]")
     if x_e is not None:
-        ax_x.plot(t, x_e, color=_C_XE, linewidth=2.0, alpha=0.6, label="x_e (true) [m]")
+        _plot(ax_x, t, x_e, color=_C_XE, linewidth=2.0, alpha=0.6, label="x_e (true) [m]")
     if x_e_guess is not None:
         ax_x.axhline(
             float(x_e_guess), color=_C_XE_GUESS, linestyle="-", label="x'_e (guess) [m]"
         )
-    ax_x.plot(t, x_d, _REF_STYLE, color=_C_REF, label="x_d (free space) [m]")
+    _plot(ax_x, t, x_d, _REF_STYLE, color=_C_REF, label="x_d (free space) [m]")
     if xd5 is not None:
-        ax_x.plot(t, xd5, ":", color=_C_XD5, linewidth=2.0, label="x_d (5) = x_e + f_d/k_e [m]")
+        _plot(ax_x, t, xd5, ":", color=_C_XD5, linewidth=2.0, label="x_d (5) = x_e + f_d/k_e [m]")
     ax_x.set_ylabel("x [m]")
     handles, labels = ax_x.get_legend_handles_labels()
     if x_e is None:  # say it in the legend rather than drop the wall silently
@@ -395,13 +532,13 @@ def position_figure(
     ax_x.legend(handles, labels, **_OUTSIDE_LEGEND)
     ax_x.grid(True)
 
-    ax_y.plot(t, y, color=_C_MEAS, label="y [m]")
-    ax_y.plot(t, y_d, _REF_STYLE, color=_C_REF, label="y_d [m]")
+    _plot(ax_y, t, y, color=_C_MEAS, label="y [m]")
+    _plot(ax_y, t, y_d, _REF_STYLE, color=_C_REF, label="y_d [m]")
     ax_y.set_ylabel("y [m]")
     ax_y.legend(**_OUTSIDE_LEGEND)
     ax_y.grid(True)
 
-    ax_ey.plot(t, 1e3 * e_y, color=_C_ERR, label="e_y = y - y_d [mm]")
+    _plot(ax_ey, t, 1e3 * e_y, color=_C_ERR, label="e_y = y - y_d [mm]")
     ax_ey.set_ylabel("e_y [mm]")
     ax_ey.set_xlabel("time [s]")
     ax_ey.legend(**_OUTSIDE_LEGEND)

@@ -1,0 +1,84 @@
+"""The run figures' computed layout (`plots.place_axes`) and the min/max decimation of long traces
+(`plots.minmax_indices`): content, not pixels; no FMU."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fatcosim.studies import plots
+from test_plots import make_columns
+
+
+def test_minmax_indices_hand_worked():
+    # 9 samples on 2 columns: runs of k = 5, [0 5 -1 2 3] and [3 9 -4 1]
+    y = np.array([0.0, 5.0, -1.0, 2.0, 3.0, 3.0, 9.0, -4.0, 1.0])
+    # run 0: first 0, min at 2, max at 1; run 1 (from 5): first 5, max at 6, min at 7; last 8
+    assert plots.minmax_indices(y, 2).tolist() == [0, 1, 2, 5, 6, 7, 8]
+
+
+def test_minmax_indices_keeps_a_nan_break():
+    y = np.array([1.0, np.nan, 3.0, 0.0, 2.0, 2.0, 2.0, 2.0, 2.0])
+    # run 0: first 0, first NaN 1, max 3 at 2, min 0 at 3; run 1: all 2 -> its first, 5; last 8
+    assert plots.minmax_indices(y, 2).tolist() == [0, 1, 2, 3, 5, 8]
+
+
+def test_minmax_indices_short_trace_untouched():
+    y = np.arange(40.0)
+    assert plots.minmax_indices(y, 10).tolist() == list(range(40))
+
+
+def test_minmax_indices_every_column_keeps_its_range():
+    rng = np.random.default_rng(3)
+    n, columns = 600_000, 840
+    y = np.cumsum(rng.normal(size=n))
+    y[123_456:130_000] = np.nan
+    i = plots.minmax_indices(y, columns)
+    k = -(-n // columns)
+    assert i.size <= 4 * (-(-n // k)) + 1  # first, min, max, a NaN per column, the last
+    for c in range(0, n, k):
+        full = y[c:c + k]
+        kept = y[i[(i >= c) & (i < c + k)]]
+        if np.all(np.isnan(full)):
+            assert np.all(np.isnan(kept))
+            continue
+        assert np.nanmin(kept) == np.nanmin(full) and np.nanmax(kept) == np.nanmax(full)
+        assert np.isnan(kept).any() == np.isnan(full).any()
+
+
+def test_force_figure_draws_a_long_trace_decimated_with_its_extremes():
+    cols = make_columns(200_001)
+    fig = plots.force_figure(cols, t_eval=0.15)
+    line = fig.axes[1].get_lines()[1]  # after the zero line: e_f
+    y = np.asarray(line.get_ydata())
+    assert y.size < 10_000
+    assert y.max() == cols["e_f"].max() and y.min() == cols["e_f"].min()
+
+
+def _inside(inner, outer, tol=1.0):
+    return (inner.x0 >= outer.x0 - tol and inner.x1 <= outer.x1 + tol
+            and inner.y0 >= outer.y0 - tol and inner.y1 <= outer.y1 + tol)
+
+
+@pytest.mark.parametrize("which", ["force", "position", "position_no_wall"])
+def test_computed_layout_keeps_every_text_inside_and_apart(which):
+    cols = make_columns(601, with_wall=which != "position_no_wall")
+    metrics = {"max_abs_ef": 0.5, "rms_ef": 0.1, "t_max_abs_ef": 0.08, "t_eval": 0.15}
+    if which == "force":
+        fig = plots.force_figure(cols, title="4.1_ke40k (diverged: a long reason)", t_eval=0.15, metrics=metrics)
+    else:
+        fig = plots.position_figure(cols, title="4.1_ke40k", x_e_guess=0.0415)
+    assert fig.get_layout_engine() is None  # placed by place_axes, not the tight layout
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(r) for ax in fig.axes]  # ticks, labels, titles, legends
+    for b in boxes:
+        assert _inside(b, fig.bbox)
+    for upper, lower in zip(boxes, boxes[1:]):  # stacked top to bottom, none overlapping
+        assert upper.y0 >= lower.y1 - 1.0
+    title = fig._suptitle.get_window_extent(r)
+    assert _inside(title, fig.bbox) and title.y0 >= boxes[0].y1 - 1.0
+    # and the axes use the room: no margin wider than a third of the figure
+    for ax in fig.axes:
+        p = ax.get_position()
+        assert p.x0 < 0.2 and p.x1 > 0.6
