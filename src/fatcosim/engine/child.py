@@ -5,7 +5,8 @@ eating memory) must cost only its own run. So the co-simulation loop
 (`fatcosim.engine.master.run_stream`) runs in a child process, and the caller (the
 command line, or a Dask task on a worker) only talks to it over a pipe:
 
-- :class:`ChildRunner` (the parent's side) starts ``python -m fatcosim.engine.child``
+- :class:`ChildRunner` (the parent's side, this module; the child's loop is
+  `fatcosim.engine.serve`, the messages `fatcosim.engine.frames`) starts ``python -m fatcosim.engine.child``
   once and sends it one run at a time. The child loads each FMU once and serves many
   runs: between runs the instance is reset (fmi2Reset / fmi3Reset) and initialised
   with the next run's parameters; a new instance is made only when the FMU or its
@@ -37,12 +38,9 @@ when its parent is gone, so it never outlives the process that started it.
 
 from __future__ import annotations
 
-import json
 import os
 import re
-import select
 import signal
-import struct
 import subprocess
 import sys
 import tempfile
@@ -51,94 +49,19 @@ import time
 from pathlib import Path
 from typing import Callable
 
+# the messages (ProtocolError and MAX_MESSAGE re-exported) and the child's own side
+from .frames import MAX_MESSAGE, ProtocolError, _FrameReader, _write_frame  # noqa: F401
+from .serve import OUTSIDE_LOOP, serve
+
 __all__ = ["ChildRunner", "ChildResult", "run_isolated", "all_runners", "fmu_facts", "can_fork", "CHILD_NAME",
            "CHILD_START_ENV"]
 
-_HEADER = struct.Struct("<Q")
 #: Seconds a plant has to give control back after an interruption before it is killed.
 GRACE_S = 3.0
 #: The parent takes the ring's rows at least this often while a run goes [s].
 POLL_S = 0.01
 #: The longest a new child may take to be ready before runs are sent anyway [s].
 START_S = 60.0
-#: The largest message either side accepts [bytes] (a run's end with its log is some kB).
-MAX_MESSAGE = 64 << 20
-
-
-# --------------------------------------------------------------------------- framing
-
-
-def _plain(obj):
-    """JSON for what json does not know: numpy scalars and arrays, paths."""
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"{type(obj).__name__} is not plain data")
-
-
-def _write_frame(fd: int, obj) -> None:
-    """One message: a length, then ``obj`` as JSON (NaN and infinities included)."""
-    data = json.dumps(obj, default=_plain, separators=(",", ":")).encode()
-    view = memoryview(_HEADER.pack(len(data)) + data)
-    while view:
-        n = os.write(fd, view)
-        view = view[n:]
-
-
-class ProtocolError(EOFError):
-    """The other side sent something that is not a message of ours (treated as its end)."""
-
-
-class _FrameReader:
-    """Reads length-prefixed JSON messages (lists ``[kind, ...]``) from a file descriptor,
-    never blocking past a deadline. Only data comes out: nothing read is executed."""
-
-    def __init__(self, fd: int) -> None:
-        self.fd = fd
-        self.buf = bytearray()
-
-    def _take(self):
-        if len(self.buf) < _HEADER.size:
-            return None
-        (n,) = _HEADER.unpack_from(self.buf)
-        if n > MAX_MESSAGE:
-            raise ProtocolError(f"a message of {n} bytes")
-        if len(self.buf) < _HEADER.size + n:
-            return None
-        data = bytes(self.buf[_HEADER.size:_HEADER.size + n])
-        del self.buf[:_HEADER.size + n]
-        try:
-            msg = json.loads(data)
-        except ValueError:
-            raise ProtocolError("a message that is not JSON") from None
-        if not (isinstance(msg, list) and msg and isinstance(msg[0], str)):
-            raise ProtocolError("a message without its kind")
-        return msg
-
-    def next(self, wait: float):
-        """The next message, or None when nothing complete arrived within ``wait`` seconds.
-
-        Raises EOFError when the other side closed the pipe (a partial frame is dropped).
-        """
-        msg = self._take()
-        if msg is not None:
-            return msg
-        end = time.monotonic() + wait
-        while True:
-            left = end - time.monotonic()
-            if left <= 0:
-                return None
-            ready, _, _ = select.select([self.fd], [], [], left)
-            if not ready:
-                return None
-            data = os.read(self.fd, 1 << 20)
-            if not data:
-                raise EOFError
-            self.buf += data
-            msg = self._take()
-            if msg is not None:
-                return msg
 
 
 # --------------------------------------------------------------------------- the parent's side
@@ -650,166 +573,6 @@ def run_isolated(runner: ChildRunner, scenario, fmu: str | Path, recorder,
 
 
 # --------------------------------------------------------------------------- the child's side
-
-
-#: The child's answer when the parent's SIGINT came while a run was set up or torn down
-#: (outside the loop): the run is ``interrupted``, not ``failed``.
-OUTSIDE_LOOP = "run failed: interrupted outside the loop"
-
-
-class _State:
-    running = False
-    interrupted = False  # a SIGINT came during this run
-
-
-def _on_sigint(signum, frame) -> None:
-    if _State.running:
-        _State.interrupted = True
-        raise KeyboardInterrupt
-
-
-def _watch_parent(ppid: int) -> None:
-    while True:
-        time.sleep(0.5)
-        if os.getppid() != ppid:
-            os._exit(70)
-
-
-def _limit_memory() -> None:
-    try:
-        import resource
-        mb = int(os.environ.get("FATCOSIM_CHILD_MEMORY_MB", "4096"))
-        if mb > 0:
-            limit = mb << 20
-            soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-            if hard != resource.RLIM_INFINITY:
-                limit = min(limit, hard)
-            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-    except (ValueError, OSError, ImportError):  # pragma: no cover - no limit where unsupported
-        pass
-
-
-def _send(fd: int, obj) -> None:
-    """Send with SIGINT held back, so an interruption never cuts a frame in two."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        _write_frame(fd, obj)
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-class _PlantPool:
-    """The child's loaded plants: one per FMU content (its digest) and variable mapping,
-    reset between runs."""
-
-    def __init__(self) -> None:
-        self.plants: dict = {}
-
-    def get(self, scenario, path: Path, digest: str):
-        from ..scenario.schema import env_parameters
-        from .master import open_plant
-
-        pc = scenario.plant
-        key = (digest, tuple(sorted(pc.variables.items())),
-               tuple(sorted(pc.parameter_names.items())), getattr(pc, "interface", None), getattr(pc, "rtol", None))
-        from ..plant.fmu import PlantError
-
-        plant = self.plants.get(key)
-        if plant is not None and plant.reusable:
-            try:
-                plant.reset(pc.parameters, env_parameters(scenario))
-                return plant
-            except PlantError:  # a plant without a working fmi2Reset: a fresh instance instead
-                pass
-        if plant is not None:
-            plant.close()
-        for other in list(self.plants.values()):  # one plant at a time: free the others
-            other.close()
-        self.plants.clear()
-        plant = open_plant(scenario, path)
-        self.plants[key] = plant
-        return plant
-
-    def discard_broken(self) -> None:
-        for key, plant in list(self.plants.items()):
-            if not plant.reusable:
-                plant.close()
-                del self.plants[key]
-
-
-def _serve_run(job: dict, out: int, pool: _PlantPool, ring) -> None:
-    from ..plant.fmu import PlantError
-    from ..scenario.schema import scenario_from_dict
-    from .master import run_stream
-
-    try:
-        _State.running, _State.interrupted = True, False
-        try:
-            scenario = scenario_from_dict(job["scenario"], force=True)
-            path = Path(job["fmu"])
-            plant = pool.get(scenario, path, job["digest"])
-            _send(out, ["start", {"has_truth": len(plant.output_names) > 9, "fmi_version": plant.fmi_version,
-                                  "environment_sent": plant.environment_sent, "notes": list(plant.notes),
-                                  "interface": plant.interface}])
-            info = run_stream(scenario, None, fmu=path, plant=plant, ring=ring)
-        finally:
-            _State.running = False
-        if _State.interrupted and info["reason"] and not info["interrupted"]:
-            # the KeyboardInterrupt was raised in the plant's own code (a Python-based FMU),
-            # which turned it into an error status: the run was interrupted, not failed
-            info.update(interrupted=True, reason="interrupted by the user")
-    except KeyboardInterrupt:  # between the loop's end and here
-        pool.discard_broken()
-        _send(out, ["failed", OUTSIDE_LOOP])
-    except PlantError as exc:
-        pool.discard_broken()
-        _send(out, ["failed", OUTSIDE_LOOP if _State.interrupted
-                    else " ".join(str(exc).split())])
-    except MemoryError:
-        pool.discard_broken()
-        _send(out, ["failed", "run failed: out of memory (FATCOSIM_CHILD_MEMORY_MB)"])
-    except Exception as exc:  # a bug or a bad input: this run's failure, the child lives on
-        pool.discard_broken()
-        _send(out, ["failed", f"run failed: {type(exc).__name__}: {' '.join(str(exc).split())}"])
-    else:
-        pool.discard_broken()
-        _send(out, ["done", info])
-
-
-def serve(ring_fd: int) -> None:
-    """The child's main loop: read run requests on stdin, answer on (the original) stdout,
-    the rows into the ring whose file descriptor is ``ring_fd``."""
-    from .ring import SampleRing
-
-    ring = SampleRing(fd=ring_fd)
-    out = os.dup(1)
-    os.dup2(2, 1)  # the FMU's prints must not corrupt the protocol
-    sys.stdout = sys.stderr
-    signal.signal(signal.SIGINT, _on_sigint)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
-    _limit_memory()
-    from . import master  # noqa: F401  (the imports a run needs, before saying ready)
-    from ..scenario import schema  # noqa: F401
-
-    reader = _FrameReader(0)
-    pool = _PlantPool()
-    _send(out, ["ready"])
-    while True:
-        try:
-            msg = reader.next(3600.0)
-        except EOFError:
-            break
-        except KeyboardInterrupt:  # pragma: no cover - only while running
-            continue
-        if msg is None:
-            continue
-        if msg[0] == "quit":
-            break
-        if msg[0] == "run" and len(msg) > 1 and isinstance(msg[1], dict):
-            _serve_run(msg[1], out, pool, ring)
-    for plant in pool.plants.values():
-        plant.close()
 
 
 if __name__ == "__main__":
