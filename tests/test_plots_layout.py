@@ -82,3 +82,24 @@ def test_computed_layout_keeps_every_text_inside_and_apart(which):
     for ax in fig.axes:
         p = ax.get_position()
         assert p.x0 < 0.2 and p.x1 > 0.6
+
+
+def test_run_without_plots_never_imports_matplotlib(tmp_path):
+    """`fatcosim run --no-plots` draws nothing, so it must not pay matplotlib's import (issue 24:
+    about 1 s of CPU, more than the rest of the run); with figures it does import it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from fatcosim.plant.build import ensure_fmu
+
+    ensure_fmu()
+    scen = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "4.1_ke40k.toml"
+    code = ("import sys; from fatcosim.cli import main; rc = main(sys.argv[1:]); "
+            "print('MPL', 'matplotlib' in sys.modules); sys.exit(rc)")
+    for flags, expected in ((["--no-plots"], "MPL False"), ([], "MPL True")):
+        out = subprocess.run([sys.executable, "-c", code, "run", str(scen), "--set", "run.stop_time=0.05",
+                              "--quiet", "--out", str(tmp_path / (flags[0][2:] if flags else "plots")), *flags],
+                             capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert out.stdout.strip().splitlines()[-1] == expected

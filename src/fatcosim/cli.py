@@ -252,8 +252,10 @@ def _cmd_run(args) -> int:
     def report(metrics, folder):
         print(quiet_line(metrics, folder) if args.quiet else "\n".join(summary_lines(metrics, folder)), flush=True)
 
-    from .studies.plots import run_figures
-    return run_batch(scenarios, fmus, args.out, plots=None if args.no_plots else run_figures,
+    run_figures = None
+    if not args.no_plots:  # matplotlib's import (about 1 s of CPU) only for a run with figures
+        from .studies.plots import run_figures
+    return run_batch(scenarios, fmus, args.out, plots=run_figures,
                      progress=None if args.quiet else ProgressPrinter, report=report)
 
 
