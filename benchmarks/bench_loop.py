@@ -56,7 +56,8 @@ from fatcosim.control.fast import FastFATController  # noqa: E402
 from fatcosim.engine.master import make_controller, run_scenario  # noqa: E402
 from fatcosim.plant.build import ensure_fmu  # noqa: E402
 from fatcosim.plant.fmu import CONTRACT_OUTPUTS  # noqa: E402
-from fatcosim.scenario.schema import env_parameters, load_scenario  # noqa: E402
+from fatcosim.plant.environment import env_parameters  # noqa: E402
+from fatcosim.scenario.schema import load_scenario  # noqa: E402
 
 H = 1e-3
 SCENARIO = ROOT / "scenarios/paper/4.1_ke40k.toml"

@@ -25,7 +25,8 @@ sys.path.insert(0, str(ROOT / "src"))
 from fatcosim.engine.master import make_controller  # noqa: E402
 from fatcosim.plant.build import ensure_fmu  # noqa: E402
 from fatcosim.plant.fmu import FMUPlant  # noqa: E402
-from fatcosim.scenario.schema import env_parameters, load_scenario  # noqa: E402
+from fatcosim.plant.environment import env_parameters  # noqa: E402
+from fatcosim.scenario.schema import load_scenario  # noqa: E402
 
 PIECES = (
     "plant.step (the wrapper: SetReal, DoStep, GetReal, status checks)",

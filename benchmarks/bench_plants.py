@@ -27,7 +27,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 from fatcosim.plant.build import build_fmu3, ensure_fmu  # noqa: E402
 from fatcosim.engine.master import run_scenario  # noqa: E402
 from fatcosim.plant.fmu import FMUPlant  # noqa: E402
-from fatcosim.scenario.schema import env_parameters, load_scenario  # noqa: E402
+from fatcosim.plant.environment import env_parameters  # noqa: E402
+from fatcosim.scenario.schema import load_scenario  # noqa: E402
 
 H = 1e-3
 KE40K = ROOT / "scenarios/paper/4.1_ke40k.toml"

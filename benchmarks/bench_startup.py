@@ -112,7 +112,8 @@ def main(argv=None) -> int:
 
     sys.path.insert(0, str(ROOT / "src"))
     from fatcosim.plant.build import ensure_fmu
-    from fatcosim.scenario.schema import env_parameters, load_scenario
+    from fatcosim.plant.environment import env_parameters
+    from fatcosim.scenario.schema import load_scenario
 
     fmu = str(ensure_fmu())
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "src")], env=ENV,

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from fatcosim.engine.master import make_controller, run_scenario
-from fatcosim.scenario.schema import (ScenarioError, env_parameters, load_scenario,
-                                      scenario_from_dict, scenario_to_dict)
+from fatcosim.plant.environment import env_parameters
+from fatcosim.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenario_to_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"

@@ -19,8 +19,9 @@ from fatcosim.cli import main, summary_lines
 from fatcosim.engine.master import run_scenario
 from fatcosim.engine.results import save_run
 from fatcosim.plant.fmu import FMUPlant, PlantError
-from fatcosim.scenario.schema import (ScenarioError, dumps_toml, env_parameters, load_scenario,
-                                      scenario_from_dict, scenario_to_dict)
+from fatcosim.plant.environment import env_parameters
+from fatcosim.scenario.schema import (ScenarioError, dumps_toml, load_scenario, scenario_from_dict,
+                                      scenario_to_dict)
 from fatcosim.studies import plots
 from fatcosim.studies.report import verdict
 

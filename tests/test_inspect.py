@@ -12,7 +12,8 @@ from fatcosim.cli import main
 from fatcosim.plant.fmu import CONTRACT, PlantError
 from fatcosim.plant.inspect import DEFAULT_LINKS, PlantSetup, _tokens, inspect_fmu
 from fatcosim.scenario import schema
-from fatcosim.scenario.schema import PlantVariable, env_parameters, load_scenario
+from fatcosim.plant.environment import env_parameters
+from fatcosim.scenario.schema import PlantVariable, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PY_SCENARIO = ROOT / "scenarios" / "examples" / "4.1_ke40k_pythonfmu.toml"

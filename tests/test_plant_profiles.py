@@ -13,10 +13,10 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fatcosim.engine.master import run_scenario
+from fatcosim.plant.environment import env_parameters
 from fatcosim.plant.fmu import FMUPlant, PlantError
 from fatcosim.scenario.profiles import Profile
-from fatcosim.scenario.schema import (env_parameters, load_scenario, scenario_from_dict,
-                                      scenario_to_dict)
+from fatcosim.scenario.schema import load_scenario, scenario_from_dict, scenario_to_dict
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "scenarios" / "examples"

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.interpolate import PchipInterpolator
 
+from fatcosim.plant.environment import env_parameters
 from fatcosim.scenario.profiles import Chirp, Profile, Sine, read_table_file
-from fatcosim.scenario.schema import (ScenarioError, env_parameters, load_scenario,
-                                      scenario_from_dict, scenario_to_dict)
+from fatcosim.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenario_to_dict
 from test_scenario import MINIMAL, REPO, replace, write
 
 

@@ -22,7 +22,8 @@ import pytest
 from fatcosim.engine.master import make_controller, run_scenario
 from fatcosim.plant.fmu import FMUPlant
 from fatcosim.scenario import profiles
-from fatcosim.scenario.schema import env_parameters, load_scenario
+from fatcosim.plant.environment import env_parameters
+from fatcosim.scenario.schema import load_scenario
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
 WITH_FIGURES = sorted(p.stem for p in PAPER.glob("*.toml") if load_scenario(p).expected_max_abs_ef is not None)

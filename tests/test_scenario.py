@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from fatcosim.plant.environment import env_parameters
 from fatcosim.scenario.profiles import MAX_TABLE_ROWS, Profile, Quintic
 from fatcosim.scenario.schema import (
     AdaptationConfig,
@@ -17,7 +18,6 @@ from fatcosim.scenario.schema import (
     Scenario,
     ScenarioError,
     dumps_toml,
-    env_parameters,
     load_scenario,
     scenario_from_dict,
     scenario_to_dict,

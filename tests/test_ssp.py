@@ -16,7 +16,8 @@ from fatcosim.engine.master import make_controller, resolve_fmu, run_scenario
 from fatcosim.export import ExportError
 from fatcosim.export.controller import INTEGERS, REALS, start_values
 from fatcosim.export.ssp import CONNECTIONS, plant_parameters, write_ssp
-from fatcosim.scenario.schema import PlantVariable, env_parameters, load_scenario
+from fatcosim.plant.environment import env_parameters
+from fatcosim.scenario.schema import PlantVariable, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper"

@@ -260,9 +260,10 @@ def _cmd_run(args) -> int:
 def _cmd_inspect(args) -> int:
     from .data import resolve_scenario_path
     from .plant.build import BuildError
+    from .plant.environment import env_parameters
     from .plant.fmu import PlantError
     from .plant.inspect import PlantSetup, inspect_fmu
-    from .scenario.schema import ScenarioError, env_parameters, load_scenario
+    from .scenario.schema import ScenarioError, load_scenario
 
     setup, fmu = None, args.fmu
     if args.scenario is not None:

@@ -706,7 +706,7 @@ class _PlantPool:
         self.plants: dict = {}
 
     def get(self, scenario, path: Path, digest: str):
-        from ..scenario.schema import env_parameters
+        from ..plant.environment import env_parameters
         from .master import open_plant
 
         pc = scenario.plant

@@ -19,7 +19,8 @@ from ..plant.fmu import FMUPlant, PlantError, interface_options
 from .derived import MEASURED
 from .results import RunResult
 from .stops import FORCE, OUTPUT_NONFINITE, POSITION, TORQUE, TORQUE_NONFINITE, stop_reason
-from ..scenario.schema import Scenario, env_parameters
+from ..plant.environment import env_parameters
+from ..scenario.schema import Scenario
 
 __all__ = ["run_scenario", "run_stream", "run_metrics", "implausible", "resolve_fmu", "make_controller", "CHUNK"]
 

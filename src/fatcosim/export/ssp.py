@@ -20,7 +20,8 @@ import xml.sax.saxutils as su
 import zipfile
 from pathlib import Path
 
-from ..scenario.schema import PlantTable, Scenario, env_parameters
+from ..plant.environment import env_parameters
+from ..scenario.schema import PlantTable, Scenario
 from . import ExportError
 from .controller import INPUTS, INTEGERS, MODEL_IDENTIFIER, OUTPUTS, REALS, build_controller_fmu, start_values
 
@@ -43,7 +44,7 @@ _SSD_NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" 
 
 def plant_parameters(scenario: Scenario) -> dict[str, float | int | bool]:
     """The plant FMU's parameter values of ``scenario``: ``plant.parameters`` and the
-    environment's (`fatcosim.scenario.schema.env_parameters`), by the FMU's names.
+    environment's (`fatcosim.plant.environment.env_parameters`), by the FMU's names.
 
     Raises
     ------

@@ -309,7 +309,7 @@ class FMUPlant:
         Our parameter name -> the FMU's. A table's base name (``"xe_t"``) renames all its
         rows (``xe_t[3]`` -> ``<name>[3]``). Unmapped names are used as they are.
     environment : mapping, optional
-        The environment parameters (`fatcosim.scenario.schema.env_parameters`); a table
+        The environment parameters (`fatcosim.plant.environment.env_parameters`); a table
         value (an object with ``write(path)``, for ``xe_table_file``) is written into the
         folder the FMU is extracted to, by the process that instantiates it, and the FMU's
         String parameter gets the file's absolute path. Sent when the

@@ -164,7 +164,7 @@ class Proposal:
 
 class PlantSetup(NamedTuple):
     """A scenario's plant tables, to check against the FMU (what `fatcosim.engine.master`
-    passes to `FMUPlant`): ``environment`` as `fatcosim.scenario.schema.env_parameters`
+    passes to `FMUPlant`): ``environment`` as `fatcosim.plant.environment.env_parameters`
     gives it (empty when the scenario has no ``[environment]``), ``kinematics`` the
     controller's (l1, l2) [m], ``label`` the scenario file for messages, ``interface`` and
     ``rtol`` the scenario's ``[plant] interface`` ("auto", "cs" or "me") and ``rtol``."""

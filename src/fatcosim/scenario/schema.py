@@ -41,7 +41,6 @@ __all__ = [
     "apply_overrides",
     "scenario_to_dict",
     "dumps_toml",
-    "env_parameters",
 ]
 
 #: The default plant FMU (built from plant_src/ when missing or stale); ``PlantConfig.fmu`` is
@@ -189,7 +188,7 @@ class PlantConfig:
         from the current directory.
     parameters : dict of str to float, int or bool
         FMU parameter name (``"h_int"``, ``"xe_t[1]"``) -> start value. The environment
-        parameters ``xe_*`` / ``ke_*`` are not allowed here: see `env_parameters`.
+        parameters ``xe_*`` / ``ke_*`` are not allowed here: see `fatcosim.plant.environment.env_parameters`.
     variables : dict of str to PlantVariable
         ``[plant.variables]``: contract name (one of `PLANT_VARIABLE_NAMES`) -> the FMU's
         variable, with factor and offset. Contract names not given map to themselves.
@@ -415,7 +414,7 @@ class Scenario:
         Any other top-level ``expected_*`` numbers, keyed by their full name.
     run, plant, environment, references, controller
         The tables of the file. ``environment`` is None when the file has no
-        ``[environment]`` (allowed for a plant that brings its own wall: `env_parameters`).
+        ``[environment]`` (allowed for a plant that brings its own wall: `fatcosim.plant.environment.env_parameters`).
     sensor : SensorSpec
         The ``[sensor]`` table (default: the perfect sensor, f_m = f_e).
     source : Path or None
@@ -1337,49 +1336,3 @@ def dumps_toml(d: Mapping[str, Any]) -> str:
     import tomli_w
 
     return tomli_w.dumps(_plain(d))
-
-
-def env_parameters(s: Scenario) -> dict[str, float | int | PlantTable]:
-    """The plant FMU parameters encoding the environment profiles (docs/plant.md).
-
-    Always ``xe_n`` (int), ``xe_offset``, ``xe_amplitude``, ``xe_period``, ``xe_phase``, and
-    the same with ``ke_``. A linear table of at most `MAX_TABLE_ROWS` rows is sent as
-    ``xe_t[i]``, ``xe_v[i]`` (i = 1..n); a longer or pchip one as ``xe_table_file``, whose
-    value is a `PlantTable` that the plant wrapper writes to a file beside the extracted FMU
-    (with ``xe_n = 0``). Only a profile with sines adds ``xe_sines_n`` and
-    ``xe_sine_amplitude[i]``, ``xe_sine_period[i]``, ``xe_sine_phase[i]``; only one with a
-    chirp adds ``xe_chirp_amplitude``, ``xe_chirp_f0``, ``xe_chirp_rate``, ``xe_chirp_t0``.
-    So a plant from another tool that has just the classic set still takes a classic wall.
-
-    Returns
-    -------
-    dict
-        Empty when the scenario has no ``[environment]`` (`fatcosim.plant.fmu.FMUPlant`
-        then refuses a plant that has these parameters).
-    """
-    out: dict[str, float | int | PlantTable] = {}
-    if s.environment is None:
-        return out
-    for prefix, p in (("xe", s.environment.x_e), ("ke", s.environment.k_e)):
-        if p.needs_table_file:
-            out[f"{prefix}_n"] = 0
-            out[f"{prefix}_table_file"] = p.plant_table()
-        else:
-            out[f"{prefix}_n"] = len(p.table)
-            for i, (t, v) in enumerate(p.table, start=1):
-                out[f"{prefix}_t[{i}]"] = t
-                out[f"{prefix}_v[{i}]"] = v
-        out[f"{prefix}_offset"] = p.offset
-        out[f"{prefix}_amplitude"] = p.amplitude
-        out[f"{prefix}_period"] = p.period
-        out[f"{prefix}_phase"] = p.phase
-        if p.sines:
-            out[f"{prefix}_sines_n"] = len(p.sines)
-            for i, sine in enumerate(p.sines, start=1):
-                out[f"{prefix}_sine_amplitude[{i}]"] = sine.amplitude
-                out[f"{prefix}_sine_period[{i}]"] = sine.period
-                out[f"{prefix}_sine_phase[{i}]"] = sine.phase
-        if p.chirp is not None:
-            for k, v in p.chirp._asdict().items():
-                out[f"{prefix}_chirp_{k}"] = v
-    return out
