@@ -13,6 +13,7 @@ A bound given as a string names a field of the same table read before it (``lt="
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import MISSING
 from typing import Any, Iterable, Mapping, NamedTuple
 
@@ -36,6 +37,7 @@ class Spec(NamedTuple):
     choices: tuple[str, ...] | None
     write: str
     min_period: bool
+    refers: bool  # a bound names another field
 
 
 def key(kind: str, default: Any = MISSING, *, choices: tuple[str, ...] | None = None,
@@ -65,17 +67,23 @@ def key(kind: str, default: Any = MISSING, *, choices: tuple[str, ...] | None = 
     """
     if kind not in KINDS or write not in WRITES:
         raise ValueError(f"bad declaration: kind {kind!r}, write {write!r}")
-    meta = {"scenario": Spec(kind, dict(bounds), choices, write, min_period)}
+    refers = any(isinstance(v, str) for v in bounds.values())
+    meta = {"scenario": Spec(kind, dict(bounds), choices, write, min_period, refers)}
     return dataclasses.field(default=default, metadata=meta)
 
 
-def _declared(cls: type) -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(cls) if "scenario" in f.metadata]
+@functools.cache
+def _specs(cls: type) -> tuple[tuple[str, Spec, Any], ...]:
+    """(name, declaration, default) of each declared field of ``cls``, cached (a class's fields
+    do not change)."""
+    return tuple((f.name, f.metadata["scenario"], f.default) for f in dataclasses.fields(cls)
+                 if "scenario" in f.metadata)
 
 
+@functools.cache
 def keys(cls: type) -> tuple[str, ...]:
     """The keys a table of ``cls`` allows, in declaration order."""
-    return tuple(f.name for f in _declared(cls))
+    return tuple(name for name, _, _ in _specs(cls))
 
 
 def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None,
@@ -108,14 +116,16 @@ def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None,
     """
     wanted = None if names is None else set(names)
     out: dict[str, Any] = {}
-    for f in _declared(cls):
-        spec: Spec = f.metadata["scenario"]
-        if spec.kind == "table" or (wanted is not None and f.name not in wanted):
+    for name, spec, default in _specs(cls):
+        if spec.kind == "table" or (wanted is not None and name not in wanted):
             continue
-        default = (defaults or {}).get(f.name, f.default)
-        lims = {k: out[v] if isinstance(v, str) else v for k, v in spec.bounds.items()}
-        lims.update((bounds or {}).get(f.name, {}))
-        out[f.name] = _read_one(t, f.name, spec, default, lims)
+        if defaults and name in defaults:
+            default = defaults[name]
+        lims = spec.bounds
+        if spec.refers or (bounds and name in bounds):
+            lims = {k: out[v] if isinstance(v, str) else v for k, v in lims.items()}
+            lims.update((bounds or {}).get(name, {}))
+        out[name] = _read_one(t, name, spec, default, lims)
     return out
 
 
@@ -157,12 +167,11 @@ def write_fields(obj: Any, names: Iterable[str] | None = None) -> dict[str, Any]
     """
     wanted = None if names is None else set(names)
     out: dict[str, Any] = {}
-    for f in _declared(type(obj)):
-        spec: Spec = f.metadata["scenario"]
-        if spec.kind == "table" or (wanted is not None and f.name not in wanted):
+    for name, spec, default in _specs(type(obj)):
+        if spec.kind == "table" or (wanted is not None and name not in wanted):
             continue
-        value = getattr(obj, f.name)
-        if (spec.write == "given" and value is None) or (spec.write == "changed" and value == f.default):
+        value = getattr(obj, name)
+        if (spec.write == "given" and value is None) or (spec.write == "changed" and value == default):
             continue
-        out[f.name] = list(value) if isinstance(value, tuple) else value
+        out[name] = list(value) if isinstance(value, tuple) else value
     return out

@@ -25,22 +25,15 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..atomic import write_atomic
+from .reading import toml_inline
 from .schema import ScenarioError, Scenario, read_toml, scenario_to_dict
 
 __all__ = ["read_overlay", "overlay_sets", "write_overlay", "split_key", "get_value",
            "format_set", "toml_value"]
 
 
-def toml_value(v: Any) -> str:
-    """A value as one line of TOML: arrays inline, scalars as `tomli_w` writes them (floats
-    with all their digits, so they read back exactly)."""
-    import tomli_w
-
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if hasattr(v, "item"):  # numpy scalars
-        v = v.item()
-    return tomli_w.dumps({"v": v}).strip()[len("v = "):]
+#: A value as one line of TOML (`fatcosim.scenario.reading.toml_inline`, which the messages use too).
+toml_value = toml_inline
 
 _KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*(\[[0-9]+\])?\Z")
 

@@ -14,7 +14,7 @@ from dataclasses import MISSING as _MISSING  # the required keys' default, as da
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
-__all__ = ["ScenarioError", "apply_overrides", "read_toml"]
+__all__ = ["ScenarioError", "apply_overrides", "read_toml", "toml_inline"]
 
 _ELEMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)\[([0-9]+)\]\Z")
 
@@ -67,22 +67,43 @@ def _type_name(v: Any) -> str:
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 
 
-def _toml_inline(v: Any) -> str:
-    """A value as one line of TOML (scalars written by `tomli_w`), for messages."""
+def toml_inline(v: Any) -> str:
+    """A value as one line of TOML: tables and arrays inline, scalars as `tomli_w` writes them
+    (floats with all their digits, so they read back exactly; numpy scalars as Python ones).
+
+    Parameters
+    ----------
+    v : any
+        A TOML-compatible value.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        For a value TOML cannot hold (e.g. None).
+    """
     if isinstance(v, Mapping):
-        keys = [str(k) if _BARE_KEY.match(str(k)) else _toml_inline(str(k)) for k in v]
-        return "{" + ", ".join(f"{k} = {_toml_inline(x)}" for k, x in zip(keys, v.values())) + "}"
+        keys = [str(k) if _BARE_KEY.match(str(k)) else toml_inline(str(k)) for k in v]
+        return "{" + ", ".join(f"{k} = {toml_inline(x)}" for k, x in zip(keys, v.values())) + "}"
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_inline(x) for x in v) + "]"
+        return "[" + ", ".join(toml_inline(x) for x in v) + "]"
+    if hasattr(v, "item"):  # numpy scalars
+        v = v.item()
     import tomli_w
 
     return tomli_w.dumps({"v": v}).strip()[len("v = "):]
 
 
+_toml_inline = toml_inline  # the name studies/tune.py imports
+
+
 def _show(v: Any) -> str:
     """Short TOML-ish rendering of a value for messages."""
     try:
-        text = _toml_inline(v)
+        text = toml_inline(v)
     except TypeError:
         text = repr(v)
     return text if len(text) <= 60 else text[:57] + "..."

@@ -505,7 +505,7 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), *, force: boo
 
 def _profile_dict(p: Profile | Quintic) -> dict[str, Any]:
     if isinstance(p, Quintic):
-        return {"kind": "quintic", **dataclasses.asdict(p)}
+        return {"kind": "quintic", **{k: getattr(p, k) for k in _QUINTIC_KEYS[1:]}}
     # a table from a file is written inline, so the dict (and scenario.toml) stands alone
     d: dict[str, Any] = {"kind": "profile", "table": [[t, v] for t, v in p.table],
                          "interpolation": p.interpolation,
