@@ -380,8 +380,8 @@ def _baselines(t: _Table, law: str, k_f: float) -> tuple[AdaptivePIDConfig, Swit
     return pid, SwitchedStiffnessConfig(**read_fields(j, SwitchedStiffnessConfig))
 
 
-_SENSOR_KEYS = ("preset", "noise", "bias", "quantum", "range", "cutoff_hz", "delay_samples",
-                "seed", "contact_threshold")
+#: ``[sensor]``'s keys: `SensorSpec`'s fields (the control layer's), the preset first
+_SENSOR_KEYS = ("preset",) + tuple(k for k in _field_names(SensorSpec) if k != "preset")
 
 
 def _sensor(t: _Table, run: RunConfig) -> SensorSpec:
