@@ -86,9 +86,7 @@ def keys(cls: type) -> tuple[str, ...]:
     return tuple(name for name, _, _ in _specs(cls))
 
 
-def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None,
-                defaults: Mapping[str, Any] | None = None,
-                bounds: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
+def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None) -> dict[str, Any]:
     """Read the declared keys of ``cls`` (or those in ``names``) from table ``t``, in order.
 
     Parameters
@@ -98,11 +96,8 @@ def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None,
     cls : type
         The dataclass declaring the keys.
     names : iterable of str, optional
-        Only these keys (all but the ``"table"`` ones by default).
-    defaults : mapping, optional
-        Defaults that replace the declared ones (a sensor preset's figures).
-    bounds : mapping, optional
-        Key -> extra bounds known only at read time (the step count of the run).
+        Only these keys (all but the ``"table"`` ones by default); a key whose bound names
+        another needs that one read in the same call.
 
     Returns
     -------
@@ -119,12 +114,9 @@ def read_fields(t: _Table, cls: type, names: Iterable[str] | None = None,
     for name, spec, default in _specs(cls):
         if spec.kind == "table" or (wanted is not None and name not in wanted):
             continue
-        if defaults and name in defaults:
-            default = defaults[name]
         lims = spec.bounds
-        if spec.refers or (bounds and name in bounds):
+        if spec.refers:
             lims = {k: out[v] if isinstance(v, str) else v for k, v in lims.items()}
-            lims.update((bounds or {}).get(name, {}))
         out[name] = _read_one(t, name, spec, default, lims)
     return out
 
