@@ -136,7 +136,8 @@ def main(argv=None) -> int:
         trees = {"before: ": a.before.resolve(), "after: ": ROOT / "src"}
     sys.path.insert(0, str(ROOT / "src"))
     from fatcosim.plant.build import ensure_fmu
-    from fatcosim.scenario.schema import env_parameters, load_scenario
+    from fatcosim.plant.environment import env_parameters
+    from fatcosim.scenario.schema import load_scenario
 
     fmu = str(ensure_fmu())
     for src in trees.values():

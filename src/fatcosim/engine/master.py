@@ -21,7 +21,8 @@ from ..plant.opening import interface_options, open_plant as open_fmu
 from .derived import MEASURED
 from .results import RunResult
 from .stops import FORCE, OUTPUT_NONFINITE, POSITION, TORQUE, TORQUE_NONFINITE, stop_reason
-from ..scenario.schema import Scenario, env_parameters
+from ..plant.environment import env_parameters
+from ..scenario.schema import Scenario
 
 __all__ = ["run_scenario", "run_stream", "run_metrics", "implausible", "resolve_fmu", "make_controller", "CHUNK"]
 
