@@ -269,13 +269,30 @@ def test_error_is_a_value_error_with_fields(tmp_path):
 def test_unknown_key_lists_allowed(tmp_path):
     path = write(tmp_path, replace(MINIMAL, "k_f = 30.0", "k_f = 30.0\nkf = 3.0"))
     msg = error_of(path)
-    assert re.fullmatch(re.escape(f"{path}: controller.kf: unknown key; allowed: ") + ".*k_f.*",
-                        msg)
+    assert re.fullmatch(re.escape(f"{path}: controller.kf: unknown key; did you mean 'k_f'? "
+                                  "allowed: ") + ".*k_f.*", msg)
     path = write(tmp_path, MINIMAL + "\n[controller.robust]\ndelta = 1.0\nfunc = 'sgn'\n")
     assert "controller.robust.func: unknown key; allowed: delta, function, delta_ef" in error_of(
         path)
     path = write(tmp_path, "bogus = 1\n" + MINIMAL)
     assert "s.toml: bogus: unknown key; allowed: name," in error_of(path)
+
+
+@pytest.mark.parametrize("old, new, key, hint", [
+    ("k_f = 30.0", "k_f = 30.0\nK_f = 3.0", "controller.K_f", "k_f"),        # case only
+    ("k_f = 30.0", "k_f = 30.0\nn_basi = 3", "controller.n_basi", "n_basis"),  # one letter missing
+    ("k_f = 30.0", "k_f = 30.0\nimplementation = 'fmu3'", "controller.implementation", "fmu"),
+    ("k_f = 30.0", "k_f = 30.0\nlaw = 'Fat'", "controller.law", "fat"),
+])
+def test_a_misspelt_key_or_choice_gets_the_closest_name(tmp_path, old, new, key, hint):
+    msg = error_of(write(tmp_path, replace(MINIMAL, old, new)))
+    assert msg.startswith(f"{tmp_path / 's.toml'}: {key}: ")
+    assert f"did you mean {hint!r}?" in msg
+
+
+def test_an_unrelated_key_gets_no_guess(tmp_path):
+    msg = error_of(write(tmp_path, replace(MINIMAL, "k_f = 30.0", "k_f = 30.0\nbogus = 1")))
+    assert "unknown key; allowed: " in msg and "did you mean" not in msg
 
 
 @pytest.mark.parametrize("old, new, match", [

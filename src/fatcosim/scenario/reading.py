@@ -137,6 +137,23 @@ class _Ctx:
         return ScenarioError(self.file, key, message, from_set)
 
 
+def _did_you_mean(name: str, known: Iterable[str]) -> str:
+    """`` did you mean 'x'?`` for the closest of `known` to a misspelt `name`, or ``""``.
+
+    Case is ignored (``K_f`` -> ``k_f``), then `difflib`'s ratio must reach 0.75, which
+    takes one wrong, missing or swapped letter in a short key (``kf``, ``n_basi``) and no
+    unrelated word (``bogus``).
+    """
+    import difflib
+
+    known = tuple(known)
+    by_case = {k.lower(): k for k in known}
+    if name.lower() in by_case:
+        return f" did you mean {by_case[name.lower()]!r}?"
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.75)
+    return f" did you mean {close[0]!r}?" if close else ""
+
+
 class _Table:
     """One TOML table being read: typed getters that raise `ScenarioError` naming the key."""
 
@@ -151,7 +168,8 @@ class _Table:
         for name in data:
             if name not in allowed and not (extra and extra(name)):
                 allowed_text = ", ".join(allowed) + (", expected_*" if extra else "")
-                raise ctx.error(self.path(name), f"unknown key; allowed: {allowed_text}")
+                raise ctx.error(self.path(name), f"unknown key;{_did_you_mean(name, allowed)} "
+                                                 f"allowed: {allowed_text}")
 
     def path(self, name: str) -> str:
         return f"{self.key}.{name}" if self.key else name
@@ -196,7 +214,9 @@ class _Table:
         if not isinstance(v, str):
             raise self.error(name, f"expected a string, {_got(v)}")
         if choices is not None and v not in choices:
-            raise self.error(name, f"must be one of {', '.join(map(repr, choices))}, got {v!r}")
+            hint = _did_you_mean(v, choices).rstrip("?")
+            raise self.error(name, f"must be one of {', '.join(map(repr, choices))}, got {v!r}"
+                                   + (f";{hint}?" if hint else ""))
         return v
 
     def pair(self, name: str, default: Any = _MISSING, **bounds: float) -> tuple[float, float]:
