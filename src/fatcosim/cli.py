@@ -9,10 +9,10 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 #: Errors of a write that no command input could avoid (a full disk or quota, a too large file).
 _WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Callable, TextIO
 
+from ..exits import EXIT_FAILED, EXIT_INPUT, EXIT_OK
 from .child import ChildRunner, run_isolated
 from .csvout import open_csv
 from .interrupt import StopSignals, exit_status
@@ -24,7 +25,6 @@ from .stream import Recorder
 
 __all__ = ["run_batch", "check_plants", "duplicate_names", "LOCK_NAME"]
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 #: The lock file of an output root (``fatcosim run --out``).
 LOCK_NAME = ".fatcosim.lock"
 

@@ -7,9 +7,9 @@ import sys
 import zipfile
 from pathlib import Path
 
-__all__ = ["add_parser"]
+from ..exits import EXIT_BUILD, EXIT_INPUT, EXIT_OK
 
-EXIT_OK, EXIT_INPUT, EXIT_BUILD = 0, 2, 3
+__all__ = ["add_parser"]
 
 
 def _written_by_us(path: Path) -> bool:

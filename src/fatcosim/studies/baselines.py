@@ -4,9 +4,9 @@ The study of docs/baselines.md, run on the engine (:class:`fatcosim.engine.tasks
 It is a list of *blocks* (:data:`STUDY`); each block is one sweep in the sense of
 ``fatcosim sweep``: base scenario files (``scenarios/baselines/<case>__<law>.toml``)
 times a Cartesian grid of dotted-key overrides times replicate seeds. A block
-therefore maps one to one onto a sweep specification (files, axes, seeds); the sweep
-driver exists (`fatcosim.studies.sweep`), but this study still runs its blocks on the engine
-itself (one study driver for both is issue 20's item 2); see docs/baselines.md.
+therefore maps one to one onto a sweep specification (files, axes, seeds), and the study runs
+on the sweep's driver (`fatcosim.studies.driver`: signals, the folder's lock and ownership, the
+engine loop, progress, the summary written last); see docs/baselines.md.
 
 Seeds. Every run with ``sensor.noise > 0`` gets the seed ``crc32("<case>|<noise>|<r>")``
 of its case, noise level and replicate r, the same for every law and for the
@@ -26,7 +26,6 @@ import csv
 import itertools
 import json
 import math
-import sys
 import time
 import zlib
 from dataclasses import dataclass
@@ -37,6 +36,8 @@ import numpy as np
 
 from ..atomic import write_atomic
 from ..control.control_law import jacobian
+from ..exits import EXIT_FAILED, EXIT_OK
+from .driver import Study, StudyInputError
 
 __all__ = ["Block", "Variant", "STUDY", "SIGMAS", "LAW_LABELS", "plan", "run_metrics", "aggregate",
            "run_study", "noise_figure", "delay_figure", "baseline_section", "fx_from_torques"]
@@ -488,9 +489,11 @@ def _load_base(directory: Path, case: str, law: str):
     return path, load_scenario(path)
 
 
-def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", **options) -> int:
-    """Run the study and write OUT/; ``options`` are the keywords of `_study` (``blocks``: names of
-    :data:`STUDY` to run, default all; ``seeds``, ``jobs``, ``scheduler``, ``stream``).
+def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
+              seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
+              stream: TextIO | None = None) -> int:
+    """Run the study and write OUT/ on the study driver (`fatcosim.studies.driver.drive`);
+    ``blocks``: names of :data:`STUDY` to run (default all); ``seeds`` replicates per setting.
 
     Returns 0 when every run came back (diverged runs are results, not failures), 1 when some
     run failed or was lost (``summary.json`` says ``"complete": false``) or writing failed (a full
@@ -499,132 +502,113 @@ def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines"
     130 / 143 when stopped by SIGINT / SIGTERM (`fatcosim.engine.interrupt.StopSignals`, recorded
     from the start: the runs in progress end ``interrupted``, what finished is written).
     """
-    from ..engine.interrupt import StopSignals
-    from ..engine.outdir import run_locked
-
-    with StopSignals() as stop:
-        status = run_locked(out, options.get("stream"),
-                            lambda: _checked_study(directory, out, stop=stop, **options))
-    return stop.exit_status or status
+    from .driver import drive
+    return drive(_BaselineStudy(Path(directory), Path(out), blocks, seeds), out, jobs=jobs,
+                 scheduler=scheduler, stream=stream)
 
 
-def _checked_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
-                   seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
-                   stream: TextIO | None = None, stop=None) -> int:
-    """Check the study's input and folder, then run it (`_study`) under ``stop``
-    (`fatcosim.engine.interrupt.StopSignals`, entered by `run_study`)."""
-    from ..engine.interrupt import StopSignals
-    from ..engine.tasks import RunSpec
-    from ..scenario.schema import ScenarioError, load_scenario
+class _BaselineStudy(Study):
+    """The baseline study as the driver runs it: the specs of :func:`plan`, ``runs.csv`` row by
+    row, the figures, ``baselines.md`` and ``summary.json`` (last)."""
 
-    stream = stream or sys.stderr
-    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
-    directory, out = Path(directory), Path(out)
-    chosen = [b for b in STUDY if blocks is None or b.name in blocks]
-    if blocks is not None:
-        unknown = set(blocks) - {b.name for b in STUDY}
-        if unknown:
-            print(f"error: unknown block(s) {', '.join(sorted(unknown))}; known: "
-                  f"{', '.join(b.name for b in STUDY)}", file=stream)
-            return 2
-    points = plan(chosen, seeds)
-    specs, by_label = [], {}
-    try:
-        for p in points:
-            path, _ = _load_base(directory, p.case, p.law)
-            s = load_scenario(path, p.sets)
-            specs.append(RunSpec(s, label=p.label, keep_samples=True))
-            by_label[p.label] = (p, s)
-    except (FileNotFoundError, ScenarioError) as exc:
-        print(f"error: {exc}", file=stream)
-        return 2
-    from ..engine.outdir import OutputError, OwnedFolder, write_failure
-    try:  # an earlier study's files go (all listed in its marker; never a file fatcosim did not write)
-        owned = OwnedFolder(out, "baselines")
-    except OutputError as exc:
-        print(f"error: {exc}", file=stream)
-        return 2
-    except OSError as exc:
-        print(f"error: {out}: cannot write the study here: {exc.strerror or exc}", file=stream)
-        return 2
-    try:
+    kind, what, lost_suffix, not_written = ("baselines", "the study", "; the study is incomplete",
+                                            "no summary.json written")
+
+    def __init__(self, directory: Path, out: Path, blocks, seeds) -> None:
+        self.directory, self.out, self.blocks, self.seeds = directory, out, blocks, seeds
+        self.rows: list[dict] = []
+        self._fh = None
+
+    def check(self, stream) -> list:
+        from ..engine.tasks import RunSpec
+        from ..scenario.schema import ScenarioError, load_scenario
+
+        blocks = self.blocks
+        self.chosen = [b for b in STUDY if blocks is None or b.name in blocks]
+        if blocks is not None:
+            unknown = set(blocks) - {b.name for b in STUDY}
+            if unknown:
+                raise StudyInputError(f"unknown block(s) {', '.join(sorted(unknown))}; known: "
+                                      f"{', '.join(b.name for b in STUDY)}")
+        specs, self.by_label = [], {}
+        try:
+            for p in plan(self.chosen, self.seeds):
+                path, _ = _load_base(self.directory, p.case, p.law)
+                s = load_scenario(path, p.sets)
+                specs.append(RunSpec(s, label=p.label, keep_samples=True))
+                self.by_label[p.label] = (p, s)
+        except (FileNotFoundError, ScenarioError) as exc:
+            raise StudyInputError(str(exc)) from None
+        self.n_specs = len(specs)
+        return specs
+
+    def begin(self, owned, stream) -> None:
         # every file the study writes, listed before any is written (a listed file not written is fine)
         owned.claim("runs.csv", "baselines.md", "summary.json", "summary.json.tmp", "noise_sweep.png",
                     "noise_sweep_quantised.png", "b1_derivative.png", "delay_filter.png")
-        return _study(out, directory, chosen, specs, by_label, jobs, scheduler, stream, stop)
-    except OSError as exc:  # a full disk: one line, no summary.json (the folder never looks complete)
-        (out / "summary.json.tmp").unlink(missing_ok=True)
-        print(write_failure(str(out), exc, "no summary.json written"), file=stream)
-        return 1
+        self.t0, self.stream = time.perf_counter(), stream
+        print(f"fatcosim baselines: {self.n_specs} runs ({', '.join(b.name for b in self.chosen)}) -> {self.out}/",
+              file=stream, flush=True)
+        self._fh = open(self.out / "runs.csv", "w", newline="")
 
+    def started(self, engine) -> None:
+        self._writer = csv.DictWriter(self._fh, FIELDS)
+        self._writer.writeheader()
 
-def _study(out: Path, directory: Path, chosen, specs, by_label, jobs, scheduler, stream, stop) -> int:
-    """The runs and the files of :func:`run_study` (its folder's files already claimed), under
-    ``stop`` (`fatcosim.engine.interrupt.StopSignals`)."""
-    from ..engine.tasks import Engine, EngineError
+    def progress(self, done: int, total: int) -> None:
+        if done % 25 == 0 or done == total:
+            el = time.perf_counter() - self.t0
+            print(f"[{done}/{total}] {el:.0f} s elapsed, ~{el / done * (total - done):.0f} s left",
+                  file=self.stream, flush=True)
 
-    summary_path = out / "summary.json"
-    rows: list[dict] = []
-    t0 = time.perf_counter()
-    print(f"fatcosim baselines: {len(specs)} runs ({', '.join(b.name for b in chosen)}) -> {out}/",
-          file=stream, flush=True)
-    try:
-        with open(out / "runs.csv", "w", newline="") as fh, Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
-            stop.on_stop = engine.interrupt
-            writer = csv.DictWriter(fh, FIELDS)
-            writer.writeheader()
-            done = 0
-            for outcome in engine.run_many(specs, stop=stop):
-                p, s = by_label[outcome.label]
-                row = {"block": p.block, "case": p.case, "variant": p.variant, "law": p.law,
-                       "setting": ",".join(f"{k}={v}" for k, v in p.setting), "replicate": p.replicate,
-                       "seed": p.seed, **run_metrics(outcome, s)}
-                rows.append(row)
-                writer.writerow(row)
-                fh.flush()
-                done += 1
-                if done % 25 == 0 or done == len(specs):
-                    el = time.perf_counter() - t0
-                    print(f"[{done}/{len(specs)}] {el:.0f} s elapsed, ~{el / done * (len(specs) - done):.0f} s left",
-                          file=stream, flush=True)
-            info, lost = engine.info, engine.lost
-    except EngineError as exc:
-        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
-        return stop.exit_status or 2
-    interrupted = stop.signum is not None
-    n_lost = sum(r["status"] == "lost" for r in rows)
-    if lost or n_lost:
-        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {len(specs)} run(s) not finished "
-              "(status lost); the study is incomplete", file=stream)
-    if interrupted:
-        print(f"{stop.name}: writing what the {len(rows)} finished runs give", file=stream)
-    aggs = aggregate(rows)
-    figures = []
-    names = {r["block"] for r in rows}
-    for block, fname in (("noise", "noise_sweep.png"), ("noise_quantised", "noise_sweep_quantised.png"),
-                         ("b1_derivative", "b1_derivative.png")):
-        if block in names:
-            figures.append(noise_figure(aggs, block, out / fname).name)
-    if names & {"delay", "filter"}:
-        figures.append(delay_figure(aggs, out / "delay_filter.png").name)
-    n_failed = sum(r["status"] not in ("complete", "diverged") for r in rows)
-    n_false = sum(bool(r.get("false_latch")) for r in rows)
-    md = ["# Baseline study: tables", "",
-          f"{len(rows)} runs in {time.perf_counter() - t0:.0f} s on {info.get('engine')}; scenarios from "
-          f"`{directory}`. See docs/baselines.md for what the laws are and what the numbers say.", "",
-          f"Contact latches fired on noise alone (true f_e <= 0 at the latch): {n_false} of {len(rows)} runs.", ""]
-    md += [f"![{f}]({f})" for f in figures] + ["", tables_markdown(aggs)]
-    (out / "baselines.md").write_text("\n".join(md) + "\n")
-    summary = {"complete": not interrupted and not n_lost and len(rows) == len(specs), "runs": len(rows),
-               "planned": len(specs), "lost": n_lost, "interrupted_by": stop.name,
-               "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(directory),
-               "blocks": [b.name for b in chosen], "figures": figures, "aggregates": aggs,
-               "wall_s": time.perf_counter() - t0}
-    # last: its "complete" flag says the folder is whole
-    write_atomic(summary_path, json.dumps(summary, indent=1, default=str) + "\n", out / "summary.json.tmp")
-    print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
-          file=stream)
-    return stop.exit_status or (1 if n_failed else 0)
+    def record(self, outcome) -> None:
+        p, s = self.by_label[outcome.label]
+        row = {"block": p.block, "case": p.case, "variant": p.variant, "law": p.law,
+               "setting": ",".join(f"{k}={v}" for k, v in p.setting), "replicate": p.replicate,
+               "seed": p.seed, **run_metrics(outcome, s)}
+        self.rows.append(row)
+        self._writer.writerow(row)
+        self._fh.flush()
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+
+    def write_failed(self) -> None:
+        (self.out / "summary.json.tmp").unlink(missing_ok=True)
+
+    def finish(self, done, stream) -> int:
+        out, rows, stop, t0, info = self.out, self.rows, done.stop, self.t0, done.engine_info
+        if done.interrupted:
+            print(f"{stop.name}: writing what the {len(rows)} finished runs give", file=stream)
+        aggs = aggregate(rows)
+        figures = []
+        names = {r["block"] for r in rows}
+        for block, fname in (("noise", "noise_sweep.png"), ("noise_quantised", "noise_sweep_quantised.png"),
+                             ("b1_derivative", "b1_derivative.png")):
+            if block in names:
+                figures.append(noise_figure(aggs, block, out / fname).name)
+        if names & {"delay", "filter"}:
+            figures.append(delay_figure(aggs, out / "delay_filter.png").name)
+        n_failed = sum(r["status"] not in ("complete", "diverged") for r in rows)
+        n_false = sum(bool(r.get("false_latch")) for r in rows)
+        md = ["# Baseline study: tables", "",
+              f"{len(rows)} runs in {time.perf_counter() - t0:.0f} s on {info.get('engine')}; scenarios from "
+              f"`{self.directory}`. See docs/baselines.md for what the laws are and what the numbers say.", "",
+              f"Contact latches fired on noise alone (true f_e <= 0 at the latch): {n_false} of {len(rows)} runs.", ""]
+        md += [f"![{f}]({f})" for f in figures] + ["", tables_markdown(aggs)]
+        (out / "baselines.md").write_text("\n".join(md) + "\n")
+        summary = {"complete": not done.interrupted and not done.n_lost and len(rows) == self.n_specs,
+                   "runs": len(rows), "planned": self.n_specs, "lost": done.n_lost, "interrupted_by": stop.name,
+                   "failed": n_failed, "false_latches": n_false, "engine": info, "scenarios": str(self.directory),
+                   "blocks": [b.name for b in self.chosen], "figures": figures, "aggregates": aggs,
+                   "wall_s": time.perf_counter() - t0}
+        # last: its "complete" flag says the folder is whole
+        write_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str) + "\n",
+                     out / "summary.json.tmp")
+        print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
+              file=stream)
+        return stop.exit_status or (EXIT_FAILED if n_failed else EXIT_OK)
 
 
 # --------------------------------------------------------------------------- report section

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import TextIO
 
+from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
 from .figures import FIGURE_ROWS, STOPPED_FIGURE_ROWS, FigureSpec, _render_figures, make_figure, plan_figures
 from .page import _versions, _write_report, markdown_to_html
 from .verdicts import AGREE_TOL, _num, _regime, claim_bound, diffs, meant_to_diverge, verdict
@@ -45,7 +46,6 @@ __all__ = [
 STOPPED_FIGURE_S = 5.0
 
 DEFAULT_SCENARIOS = Path("scenarios/paper")
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
 
 class ReportError(ValueError):

@@ -28,7 +28,6 @@ import csv
 import itertools
 import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Any, Sequence, TextIO
@@ -36,11 +35,12 @@ from typing import Any, Sequence, TextIO
 import numpy as np
 
 from ..atomic import replacing
+from ..exits import EXIT_FAILED, EXIT_OK
+from .driver import BuildFailed, Study, StudyInputError
 from .space import SpaceError, count_values, parse_grid, parse_range, unit_samples
 
 __all__ = ["SweepError", "MAX_POINTS", "count_points", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUILD = 0, 1, 2, 3
 
 
 class SweepError(ValueError):
@@ -324,33 +324,20 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
     return fig
 
 
-def run_sweep(files: Sequence[str | Path], out: str | Path, **options) -> int:
-    """Run a sweep and write its folder (see the module docstring); ``options`` are the
-    keywords of `_checked_sweep` (``grids``, ``withs``, ``randoms``, ``samples``, ...).
+def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
+              withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (),
+              samples: int | None = None, seed: int = 0, method: str = "lhs", sets: Sequence[str] = (),
+              jobs: int | None = None, scheduler: str | None = None, keep_traces: bool = False,
+              member_plots: bool = False, fmu: str | Path | None = None, command: str = "",
+              stream: TextIO | None = None, max_points: int | None = None) -> int:
+    """Run a sweep and write its folder (see the module docstring), on the study driver
+    (`fatcosim.studies.driver.drive`); more than ``max_points`` points (counted before any is
+    built) is bad input.
 
     SIGINT and SIGTERM are recorded from the start, never fatal
     (`fatcosim.engine.interrupt.StopSignals`): the runs in progress end ``interrupted`` with
     their samples, no further run starts, what finished is written, and the exit status is
     130 / 143 however late the signal came.
-    """
-    from ..engine.interrupt import StopSignals
-    from ..engine.outdir import run_locked
-
-    with StopSignals() as stop:
-        status = run_locked(out, options.get("stream"),
-                            lambda: _checked_sweep(files, out, stop=stop, **options))
-    return stop.exit_status or status
-
-
-def _checked_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[str] = (),
-                   withs: Sequence[tuple[int, str]] = (), randoms: Sequence[str] = (),
-                   samples: int | None = None, seed: int = 0, method: str = "lhs", sets: Sequence[str] = (),
-                   jobs: int | None = None, scheduler: str | None = None, keep_traces: bool = False,
-                   member_plots: bool = False, fmu: str | Path | None = None, command: str = "",
-                   stream: TextIO | None = None, max_points: int | None = None, stop=None) -> int:
-    """Check everything, then run the sweep (`_sweep`) under ``stop``
-    (`fatcosim.engine.interrupt.StopSignals`, entered by `run_sweep`); more than ``max_points``
-    points (counted before any is built) is bad input.
 
     Returns
     -------
@@ -363,139 +350,122 @@ def _checked_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Seque
         folder fatcosim wrote (every file listed in its marker), else 2. Writing that fails (a
         full disk) is one line and 1, with no sweep.json.
     """
-    from ..engine.interrupt import StopSignals
-
-    stream = stream or sys.stderr
-    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
-    t0 = time.perf_counter()
-    try:
-        if not files:
-            raise SweepError("no scenario files given")
-        points, axes = plan_points(grids, withs, randoms, samples, seed, method, max_points)
-        if len(points) > 1000:  # loading them takes a while: say so
-            print(f"fatcosim sweep: {len(points):,} points x {len(files)} file(s); loading them", file=stream,
-                  flush=True)
-        specs = load_specs(files, sets, points, keep_samples=keep_traces or member_plots, fmu=fmu)
-    except SweepError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    default_fmu = None
-    if any(s.scenario.plant.fmu is None for s in specs):
-        from ..plant.build import ensure_fmu_or_report
-        default_fmu = ensure_fmu_or_report(stream)
-        if default_fmu is None:
-            return EXIT_BUILD
-    # each distinct plant set-up against its FMU (contract, parameters within the FMU's declared
-    # min/max) before anything runs, as `fatcosim run` does
-    from ..engine.batch import check_plants
-    problem = check_plants([s.scenario for s in specs], [s.scenario.plant.fmu or default_fmu for s in specs])
-    if problem:
-        print(f"error: {problem}", file=stream)
-        return EXIT_INPUT
-    from ..engine.outdir import OutputError, OwnedFolder, write_failure
-    out = Path(out)
-    try:  # a previous sweep's files go (all of them listed in its marker); nothing else is touched
-        owned = OwnedFolder(out, "sweep")
-    except OutputError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    except OSError as exc:
-        print(f"error: {out}: cannot write the sweep here: {exc.strerror or exc}", file=stream)
-        return EXIT_INPUT
-    try:
-        return _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
-                      scheduler, keep_traces, member_plots, command, stream, t0, stop)
-    except OSError as exc:  # a full disk: one line, and no sweep.json (the folder never looks complete)
-        print(write_failure(str(out), exc, "no sweep.json written"), file=stream)
-        return EXIT_FAILED
+    from .driver import drive
+    study = _SweepStudy(files, Path(out), dict(grids=grids, withs=withs, randoms=randoms, samples=samples,
+                                               seed=seed, method=method, sets=sets, keep_traces=keep_traces,
+                                               member_plots=member_plots, fmu=fmu, command=command,
+                                               max_points=max_points))
+    return drive(study, out, jobs=jobs, scheduler=scheduler, stream=stream)
 
 
-def _sweep(owned, files, specs, points, axes, grids, withs, randoms, samples, seed, method, sets, jobs,
-           scheduler, keep_traces, member_plots, command, stream, t0, stop) -> int:
-    """The runs and the files of :func:`run_sweep`, into the folder ``owned`` (an
-    `fatcosim.engine.outdir.OwnedFolder`: each file is listed in its marker before it is written),
-    under ``stop`` (`fatcosim.engine.interrupt.StopSignals`)."""
-    from ..engine.tasks import Engine, EngineError
+class _SweepStudy(Study):
+    """A sweep as the driver runs it: the specs of every (point, file), a row per outcome (and
+    a member folder with ``--keep-traces`` / ``--member-plots``), then ``sweep.csv``, the
+    figures and ``sweep.json`` (last), or ``sweep.partial.csv`` alone after a signal or lost runs."""
 
-    out = owned.folder
-    scen_names = list(dict.fromkeys(s.scenario.name for s in specs))
-    by_label = {s.key: (i, s) for i, s in enumerate(specs)}
-    keys = list(points[0])
-    total = len(specs)
-    print(f"fatcosim sweep: {len(points)} point(s) x {len(scen_names)} scenario(s) = {total} run(s) -> {out}/",
-          file=stream, flush=True)
-    rows: list[dict] = []
-    metric_names: list[str] = []
-    last = [0.0]
+    kind, what, not_written = "sweep", "the sweep", "no sweep.json written"
 
-    def progress(done, n):
+    def __init__(self, files, out: Path, options: dict) -> None:
+        self.files, self.out, self.o = files, out, options
+        self.rows: list[dict] = []
+        self.metric_names: list[str] = []
+        self._last = 0.0
+
+    def check(self, stream) -> list:
+        o = self.o
+        self.t0, self.stream = time.perf_counter(), stream
+        try:
+            if not self.files:
+                raise SweepError("no scenario files given")
+            points, self.axes = plan_points(o["grids"], o["withs"], o["randoms"], o["samples"], o["seed"],
+                                            o["method"], o["max_points"])
+            if len(points) > 1000:  # loading them takes a while: say so
+                print(f"fatcosim sweep: {len(points):,} points x {len(self.files)} file(s); loading them",
+                      file=stream, flush=True)
+            specs = load_specs(self.files, o["sets"], points, keep_samples=o["keep_traces"] or o["member_plots"],
+                               fmu=o["fmu"])
+        except SweepError as exc:
+            raise StudyInputError(str(exc)) from None
+        default_fmu = None
+        if any(s.scenario.plant.fmu is None for s in specs):
+            from ..plant.build import ensure_fmu_or_report
+            default_fmu = ensure_fmu_or_report(stream)
+            if default_fmu is None:
+                raise BuildFailed()
+        # each distinct plant set-up against its FMU (contract, parameters within the FMU's declared
+        # min/max) before anything runs, as `fatcosim run` does
+        from ..engine.batch import check_plants
+        problem = check_plants([s.scenario for s in specs], [s.scenario.plant.fmu or default_fmu for s in specs])
+        if problem:
+            raise StudyInputError(problem)
+        self.points, self.specs = points, specs
+        self.by_label = {s.key: (i, s) for i, s in enumerate(specs)}
+        return specs
+
+    def begin(self, owned, stream) -> None:
+        self.owned = owned
+        self.scen_names = list(dict.fromkeys(s.scenario.name for s in self.specs))
+        print(f"fatcosim sweep: {len(self.points)} point(s) x {len(self.scen_names)} scenario(s) = "
+              f"{len(self.specs)} run(s) -> {self.out}/", file=stream, flush=True)
+
+    def progress(self, done: int, n: int) -> None:
         now = time.perf_counter()
-        if done == n or now - last[0] > 2.0:
-            last[0] = now
-            el = now - t0
-            print(f"[{done}/{n}] {el:.1f} s, {done / el:.1f} runs/s", file=stream, flush=True)
+        if done == n or now - self._last > 2.0:
+            self._last = now
+            el = now - self.t0
+            print(f"[{done}/{n}] {el:.1f} s, {done / el:.1f} runs/s", file=self.stream, flush=True)
 
-    engine_info: dict = {}
-    lost = None
-    try:
-        with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
-            stop.on_stop = engine.interrupt
-            engine_info = dict(engine.info)
-            for o in engine.run_many(specs, progress, stop=stop):
-                i, spec = by_label[o.label]
-                point_index = int(o.label.split("/", 1)[0])
-                m = scalar_metrics(o.metrics)
-                for k in m:
-                    if k not in metric_names and k not in ("scenario", "status"):
-                        metric_names.append(k)
-                rows.append({"index": point_index, "point": points[point_index], "scenario": spec.scenario.name,
-                             "status": o.status, **m, "_order": i})
-                if (keep_traces or member_plots) and o.columns is not None:
-                    _save_member(o, spec, owned, f"runs/{point_index}", member_plots)
-            lost = engine.lost
-            engine_info = dict(engine.info)  # after the runs: whether they needed a cluster
-    except EngineError as exc:
-        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
-        return stop.exit_status or EXIT_INPUT
-    interrupted = stop.signum is not None
-    n_lost = sum(1 for r in rows if r["status"] == "lost")
-    if lost or n_lost:
-        print(f"error: {lost or 'the engine lost runs'}: {n_lost} of {total} run(s) not finished (status lost)",
-              file=stream)
-    rows.sort(key=lambda r: r["_order"])
-    header = ["point", *keys, "scenario", "status", *metric_names]
+    def record(self, o) -> None:
+        i, spec = self.by_label[o.label]
+        point_index = int(o.label.split("/", 1)[0])
+        m = scalar_metrics(o.metrics)
+        for k in m:
+            if k not in self.metric_names and k not in ("scenario", "status"):
+                self.metric_names.append(k)
+        self.rows.append({"index": point_index, "point": self.points[point_index], "scenario": spec.scenario.name,
+                          "status": o.status, **m, "_order": i})
+        if (self.o["keep_traces"] or self.o["member_plots"]) and o.columns is not None:
+            _save_member(o, spec, self.owned, f"runs/{point_index}", self.o["member_plots"])
 
-    def cells(r):
-        from ..scenario.overlay import toml_value
-        pv = [(repr(v) if isinstance(v, float) else (toml_value(v) if isinstance(v, list) else v))
-              for v in (r["point"][k] for k in keys)]
-        return [r["index"], *pv, r["scenario"], r["status"], *metric_row(r, metric_names)]
+    def finish(self, done, stream) -> int:
+        o, owned, out, rows, stop = self.o, self.owned, self.out, self.rows, done.stop
+        keys, total, metric_names = list(self.points[0]), len(self.specs), self.metric_names
+        rows.sort(key=lambda r: r["_order"])
+        header = ["point", *keys, "scenario", "status", *metric_names]
 
-    if interrupted or n_lost:
-        _write_csv(owned.path("sweep.partial.csv", ".tmp"), header, [cells(r) for r in rows])
-        print(f"{stop.name + ': ' if interrupted else ''}{len(rows) - n_lost} of {total} run(s) finished, in "
-              f"{out / 'sweep.partial.csv'}; no sweep.json written", file=stream)
-        return stop.exit_status or EXIT_FAILED
-    _write_csv(owned.path("sweep.csv", ".tmp"), header, [cells(r) for r in rows])
-    figures = []
-    try:
-        from .plots import save
-        save(sweep_figure(rows, axes, scen_names, sampled=bool(randoms)), owned.path("sweep.png"))
-        figures.append("sweep.png")
-        if keep_traces or member_plots:
-            figures += _trace_figures(owned, rows, axes, scen_names, specs)
-    except Exception as exc:  # a figure must not cost the sweep
-        print(f"warning: sweep figure left out: {type(exc).__name__}: {exc}", file=stream)
-    n_bad = sum(1 for r in rows if r["status"] != "complete")
-    wall = time.perf_counter() - t0
-    _write_json(owned.path("sweep.json", ".tmp"), {
-        "command": command, "files": [str(f) for f in files], "sets": list(sets), "axes": axes,
-        "grids": list(grids), "with": [t for _, t in withs], "random": list(randoms), "samples": samples,
-        "seed": seed, "method": method if randoms else None, "points": points, "runs": total,
-        "failed": n_bad, "wall_s": wall, "runs_per_s": total / wall if wall > 0 else None,
-        "engine": engine_info, "figures": figures, "complete": True})
-    print(f"wrote {out / 'sweep.csv'} ({total} runs, {n_bad} not complete) in {wall:.1f} s", file=stream)
-    return EXIT_FAILED if n_bad else EXIT_OK
+        def cells(r):
+            from ..scenario.overlay import toml_value
+            pv = [(repr(v) if isinstance(v, float) else (toml_value(v) if isinstance(v, list) else v))
+                  for v in (r["point"][k] for k in keys)]
+            return [r["index"], *pv, r["scenario"], r["status"], *metric_row(r, metric_names)]
+
+        if done.interrupted or done.n_lost:
+            _write_csv(owned.path("sweep.partial.csv", ".tmp"), header, [cells(r) for r in rows])
+            print(f"{stop.name + ': ' if done.interrupted else ''}{len(rows) - done.n_lost} of {total} run(s) "
+                  f"finished, in {out / 'sweep.partial.csv'}; no sweep.json written", file=stream)
+            return stop.exit_status or EXIT_FAILED
+        _write_csv(owned.path("sweep.csv", ".tmp"), header, [cells(r) for r in rows])
+        figures = []
+        try:
+            from .plots import save
+            save(sweep_figure(rows, self.axes, self.scen_names, sampled=bool(o["randoms"])), owned.path("sweep.png"))
+            figures.append("sweep.png")
+            if o["keep_traces"] or o["member_plots"]:
+                figures += _trace_figures(owned, rows, self.axes, self.scen_names, self.specs)
+        except Exception as exc:  # a figure must not cost the sweep
+            print(f"warning: sweep figure left out: {type(exc).__name__}: {exc}", file=stream)
+        n_bad = sum(1 for r in rows if r["status"] != "complete")
+        wall = time.perf_counter() - self.t0
+        randoms = o["randoms"]
+        _write_json(owned.path("sweep.json", ".tmp"), {
+            "command": o["command"], "files": [str(f) for f in self.files], "sets": list(o["sets"]),
+            "axes": self.axes, "grids": list(o["grids"]), "with": [t for _, t in o["withs"]],
+            "random": list(randoms), "samples": o["samples"], "seed": o["seed"],
+            "method": o["method"] if randoms else None, "points": self.points, "runs": total,
+            "failed": n_bad, "wall_s": wall, "runs_per_s": total / wall if wall > 0 else None,
+            "engine": done.engine_info, "figures": figures, "complete": True})
+        print(f"wrote {out / 'sweep.csv'} ({total} runs, {n_bad} not complete) in {wall:.1f} s", file=stream)
+        return EXIT_FAILED if n_bad else EXIT_OK
 
 
 def _save_member(outcome, spec, owned, root: str, plots: bool) -> None:

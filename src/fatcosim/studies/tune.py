@@ -65,8 +65,9 @@ from typing import Any, Sequence, TextIO
 import numpy as np
 
 from ..atomic import replacing, write_atomic
+from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
 from .space import SpaceError, parse_grid, parse_range
-from .sweep import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK, SweepError
+from .sweep import SweepError
 
 __all__ = ["PENALTY", "OBJECTIVES", "TuneError", "Perturbation", "parse_perturb", "hold_horizon", "hold_metrics",
            "score", "run_tune", "run_verify", "CHECKPOINT"]
