@@ -12,10 +12,12 @@ driver (:func:`drive`) does the rest, the same way for each:
 3. :meth:`Study.check` loads and checks everything before anything runs, raising
    :class:`StudyInputError` (one line, 2) or :class:`BuildFailed` (3);
 4. the folder becomes the study's (`fatcosim.engine.outdir.OwnedFolder`: an earlier study's
-   files go, every one listed in its marker; a folder fatcosim did not write is refused, 2);
-5. the specs run on one `fatcosim.engine.tasks.Engine`; each outcome goes to
-   :meth:`Study.record`, the progress line to :meth:`Study.progress`; the runs the engine lost
-   are counted and said in one line;
+   files go, every one listed in its marker; a folder fatcosim did not write is refused, 2;
+   a resumed study keeps its files) and :meth:`Study.claim` lists the files it will write;
+5. :meth:`Study.run` runs on one `fatcosim.engine.tasks.Engine`: by default the specs in one
+   batch, each outcome to :meth:`Study.record`, the progress line to :meth:`Study.progress`,
+   the runs the engine lost counted and said in one line (a tune runs a batch per generation
+   on the same engine, its plant children warm);
 6. :meth:`Study.finish` writes the summary last (its file is what says the folder is whole)
    and returns the status; a write that fails (a full disk) is one line and 1, with no summary.
 
@@ -29,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
-from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT
+from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
 
 __all__ = ["Study", "StudyInputError", "BuildFailed", "Finished", "drive"]
 
@@ -52,6 +54,8 @@ class Finished:
     engine_info: dict = field(default_factory=dict)
     #: The outcomes with the status ``lost``.
     n_lost: int = 0
+    #: The specs `Study.check` gave.
+    specs: list = field(default_factory=list)
 
     @property
     def interrupted(self) -> bool:
@@ -70,11 +74,28 @@ class Study:
     lost_suffix = ""
     #: Said after a failed write (``"no sweep.json written"``).
     not_written = "no summary written"
+    #: Carry on in the study's own folder (a tune's ``--resume``): its files are kept.
+    resume = False
 
-    def check(self, stream: TextIO) -> list:
-        """Every spec to run (`fatcosim.engine.tasks.RunSpec`), all checked before anything runs;
-        raise :class:`StudyInputError` or :class:`BuildFailed`."""
+    def check(self, stream: TextIO) -> list | None:
+        """Every spec to run (`fatcosim.engine.tasks.RunSpec`), all checked before anything runs,
+        or None when there is nothing to do (exit status 0, the study said why); raise
+        :class:`StudyInputError` or :class:`BuildFailed`."""
         raise NotImplementedError
+
+    def claim(self, owned) -> None:
+        """List the files the study writes in the folder's marker (`OwnedFolder.claim`); a
+        failure here is bad input (2), as the folder's own checks are."""
+
+    def run(self, engine, done: "Finished") -> int | None:
+        """The runs on ``engine``: ``done.specs`` in one batch (`Engine.run_many`) by default.
+        None goes on to :meth:`finish`; an int ends the study with that status."""
+        self.started(engine)
+        for outcome in engine.run_many(done.specs, self.progress, stop=done.stop):
+            done.n_lost += outcome.status == "lost"
+            self.record(outcome)
+        done.engine_info = dict(engine.info)  # after the runs: whether they needed a cluster
+        return None
 
     def begin(self, owned, stream: TextIO) -> None:
         """The folder ``owned`` (an `fatcosim.engine.outdir.OwnedFolder`) is the study's: claim
@@ -130,8 +151,11 @@ def _checked(study: Study, out: Path, stop, jobs, scheduler, stream: TextIO) -> 
         return EXIT_INPUT
     except BuildFailed:
         return EXIT_BUILD
+    if specs is None:
+        return EXIT_OK
     try:  # an earlier study's files go (all listed in its marker; never a file fatcosim did not write)
-        owned = OwnedFolder(out, study.kind)
+        owned = OwnedFolder(out, study.kind, resume=study.resume)
+        study.claim(owned)
     except OutputError as exc:
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
@@ -141,36 +165,33 @@ def _checked(study: Study, out: Path, stop, jobs, scheduler, stream: TextIO) -> 
     try:
         study.begin(owned, stream)
         done = _run(study, specs, stop, jobs, scheduler, stream)
-        if done is None:
-            return stop.exit_status or EXIT_INPUT
-        return study.finish(done, stream)
+        return done if isinstance(done, int) else study.finish(done, stream)
     except OSError as exc:  # a full disk: one line, no summary (the folder never looks complete)
         study.write_failed()
         print(write_failure(str(out), exc, study.not_written), file=stream)
         return EXIT_FAILED
 
 
-def _run(study: Study, specs, stop, jobs, scheduler, stream: TextIO) -> Finished | None:
-    """The engine loop; None when the engine could not start (its line written)."""
+def _run(study: Study, specs, stop, jobs, scheduler, stream: TextIO) -> Finished | int:
+    """The engine and :meth:`Study.run`; an int to end with (an engine that could not start:
+    its line written; or the study's own)."""
     from ..engine.tasks import Engine, EngineError
 
-    done = Finished(stop)
+    done = Finished(stop, specs=specs)
     try:
         try:
             with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
                 stop.on_stop = engine.interrupt
                 done.engine_info = dict(engine.info)
-                study.started(engine)
-                for outcome in engine.run_many(specs, study.progress, stop=stop):
-                    done.n_lost += outcome.status == "lost"
-                    study.record(outcome)
+                status = study.run(engine, done)
                 lost = engine.lost
-                done.engine_info = dict(engine.info)  # after the runs: whether they needed a cluster
         finally:
             study.close()
     except EngineError as exc:
         print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
-        return None
+        return stop.exit_status or EXIT_INPUT
+    if status is not None:
+        return status
     if lost or done.n_lost:
         print(f"error: {lost or 'the engine lost runs'}: {done.n_lost} of {len(specs)} run(s) not finished "
               f"(status lost){study.lost_suffix}", file=stream)

@@ -50,229 +50,32 @@ older fatcosim is never unpickled.
 
 from __future__ import annotations
 
-import csv
 import datetime as _dt
 import math
-import hashlib
 import json
-import re
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence, TextIO
+from typing import Sequence, TextIO
 
 import numpy as np
 
-from ..atomic import replacing, write_atomic
 from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
-from .space import SpaceError, parse_grid, parse_range
+from .checkpoint import (CHECKPOINT, _KEPT, _VERSION, _read_checkpoint, _replay, _sha256_data,  # noqa: F401
+                         _sha256_file, _verify_inputs, _write_checkpoint, _write_history)
+from .driver import BuildFailed, Study, StudyInputError
+from .members import HOLD_WINDOWS, Perturbation, hold_horizon, hold_metrics, parse_perturb  # noqa: F401
+from .members import _horizon_line
+from .objective import OBJECTIVES, PENALTY, TuneError, _worst, score  # noqa: F401
+from .space import SpaceError, parse_range
 from .sweep import SweepError
 
 __all__ = ["PENALTY", "OBJECTIVES", "TuneError", "Perturbation", "parse_perturb", "hold_horizon", "hold_metrics",
            "score", "run_tune", "run_verify", "CHECKPOINT"]
 
-#: The score of a candidate whose members all failed at t = 0 is 2 x this [N].
-PENALTY = 1000.0
-OBJECTIVES = ("worst_max_abs_ef", "mean_rms_ef")
-CHECKPOINT = "checkpoint.json"
-_OLD_CHECKPOINT = "checkpoint.pkl"  # fatcosim before checkpoint version 2: never loaded
-_VERSION = 3  # 3: the settings record hold and perturb
-_KEPT = ("status", "reason", "max_abs_ef", "rms_ef", "max_abs_ef_contact", "max_abs_ey", "t_fail",
-         "steps", "planned_steps", "t_max_abs_ef")
-#: The default hold horizon is at least this many scored windows past the window's end.
-HOLD_WINDOWS = 5
-
-
-class TuneError(SweepError):
-    """Bad input for a tune (one line, exit status 2)."""
-
 
 class _Halt(Exception):
     """A batch that cannot count: the command was stopped (SIGINT/SIGTERM) or the engine lost runs."""
-
-
-def score(members: Sequence[dict], objective: str = "worst_max_abs_ef", ey_weight: float = 0.0) -> float:
-    """The objective of one candidate from its members' metrics (see the module docstring)."""
-    if objective not in OBJECTIVES:
-        raise TuneError(f"unknown objective {objective!r} ({', '.join(OBJECTIVES)})")
-    metric = "max_abs_ef" if objective == "worst_max_abs_ef" else "rms_ef"
-    missing = []
-    for m in members:
-        v = m.get(metric)
-        if m.get("status") != "complete" or v is None or not math.isfinite(v):
-            planned = m.get("planned_steps") or 0
-            frac = min(1.0, (m.get("steps") or 0) / planned) if planned else 0.0
-            missing.append(1.0 - frac if m.get("status") != "complete" else 0.0)
-    if missing:
-        return PENALTY * (1.0 + sum(missing) / len(members))
-    vals = [_held(m, m[metric]) for m in members]
-    out = max(vals) if objective == "worst_max_abs_ef" else sum(vals) / len(vals)
-    if ey_weight:
-        out += ey_weight * 1e3 * max((m.get("max_abs_ey") or 0.0) for m in members)
-    return float(out)
-
-
-def _held(m: dict, v: float) -> float:
-    """A member's metric times its growth factors over the hold (1 without a hold), at most PENALTY."""
-    g = max(1.0, m.get("growth_ef") or 1.0) * max(1.0, m.get("growth_w") or 1.0)
-    return min(PENALTY, v * g) if g > 1.0 else v
-
-
-# --------------------------------------------------------------------------- hold and perturbations
-
-
-def hold_horizon(run, hold: float | None) -> float | None:
-    """The end time [s] a scenario's runs are continued to (None: no hold).
-
-    Parameters
-    ----------
-    run : RunConfig
-        The scenario's ``[run]`` (start, stop, t_eval, step).
-    hold : float or None
-        ``None``: the default, ``start + max(5 (stop - start), (stop - start) + 5 (stop - t_eval))``
-        (at least 5 scored windows past the window; 3 s for the paper's 0.6 s runs); ``0``: no hold;
-        otherwise the end time itself, which must be past ``stop_time``.
-
-    Returns
-    -------
-    float or None
-        The end time on the run's grid ``start + n h``, or None for no hold.
-    """
-    t0, stop, h = run.start_time, run.stop_time, run.step
-    if hold is None:
-        end = t0 + max(HOLD_WINDOWS * (stop - t0), (stop - t0) + HOLD_WINDOWS * (stop - run.t_eval))
-    elif hold == 0:
-        return None
-    else:
-        end = float(hold)
-        if not math.isfinite(end) or end <= stop + 0.5 * h:
-            raise TuneError(f"--hold {hold!r}: the hold must end after the scored window (stop_time = {stop!r} s); "
-                            "0 turns it off")
-    n = math.ceil((end - t0) / h - 1e-9)
-    return float(t0 + n * h)
-
-
-def hold_metrics(columns: dict, t_eval: float, window_end: float, t_end: float) -> dict:
-    """Window and growth figures of one run continued past its scored window.
-
-    Parameters
-    ----------
-    columns : dict of str to ndarray
-        The run's samples (``time``, ``e_f``, ``w_norm``, ``contact``), up to ``t_end`` or its failure.
-    t_eval, window_end, t_end : float
-        The scored window is ``[t_eval, window_end]``; the hold ``(window_end, t_end]``.
-
-    Returns
-    -------
-    dict
-        ``max_abs_ef_window`` (max |e_f| in contact in the scored window, None without contact);
-        ``growth_ef`` and ``growth_w``: the max of |e_f| (in contact) and of ||W|| over the second half of
-        the hold divided by their max over its first half (1.0 when both are 0; None when the run did
-        not reach the hold's second half); ``hold_end``: ``t_end``.
-    """
-    t = np.asarray(columns["time"], dtype=float)
-    e = np.abs(np.asarray(columns["e_f"], dtype=float))
-    w = np.abs(np.asarray(columns["w_norm"], dtype=float))
-    contact = np.asarray(columns["contact"]) > 0.5
-    tol = 5e-10
-    win = contact & (t >= t_eval - tol) & (t <= window_end + tol) & np.isfinite(e)
-    out: dict = {"max_abs_ef_window": float(e[win].max()) if win.any() else None, "hold_end": float(t_end),
-                 "growth_ef": None, "growth_w": None}
-    mid = 0.5 * (window_end + t_end)
-    first = (t > window_end + tol) & (t <= mid + tol)
-    second = (t > mid + tol) & (t <= t_end + tol)
-    if not len(t) or t[-1] < t_end - tol or not second.any():
-        return out
-
-    def ratio(a, b):
-        a = float(np.max(a)) if a.size else 0.0
-        b = float(np.max(b)) if b.size else 0.0
-        if not (math.isfinite(a) and math.isfinite(b)):
-            return math.inf
-        return 1.0 if a == 0.0 else (a / b if b > 0.0 else math.inf)
-    out["growth_ef"] = ratio(e[second & contact], e[first & contact])
-    out["growth_w"] = ratio(w[second], w[first])
-    return out
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """One perturbed condition a candidate is also scored at.
-
-    ``value`` is a TOML value for ``key``, or None when ``factor`` scales the scenario's own value
-    (a number, or every term of a profile such as ``environment.k_e``).
-    """
-
-    key: str
-    value: Any = None
-    factor: float | None = None
-
-    @property
-    def label(self) -> str:
-        """``KEY=VALUE`` or ``KEY=xF``, as given to ``--perturb``."""
-        from ..scenario.overlay import toml_value
-        return f"{self.key}=x{self.factor!r}" if self.factor is not None else f"{self.key}={toml_value(self.value)}"
-
-    def set_for(self, scenario) -> str:
-        """The ``--set`` that applies this perturbation to ``scenario`` (a loaded Scenario)."""
-        from ..scenario.overlay import format_set, get_value
-        from ..scenario.schema import _toml_inline
-        if self.factor is None:
-            return format_set(self.key, self.value)
-        try:
-            v = get_value(scenario, self.key)
-        except KeyError:
-            raise TuneError(f"--perturb {self.label}: {scenario.name} has no key {self.key}") from None
-        if isinstance(v, dict) and v.get("kind") == "profile":
-            return f"{self.key}={_toml_inline(_scaled_profile(v, self.factor))}"
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise TuneError(f"--perturb {self.label}: {scenario.name}: {self.key} is {v!r}, not a number or "
-                            "a profile a factor can scale")
-        out = v * self.factor
-        return format_set(self.key, round(out) if isinstance(v, int) and float(out).is_integer() else float(out))
-
-
-def _scaled_profile(p: dict, f: float) -> dict:
-    """A profile dict (as `scenario_to_dict` writes it) with every term scaled by ``f``: p(t) -> f p(t)."""
-    out = dict(p)
-    out["table"] = [[t, f * v] for t, v in p["table"]]
-    out["offset"], out["amplitude"] = f * p["offset"], f * p["amplitude"]
-    if "sines" in p:
-        out["sines"] = [{**s, "amplitude": f * s["amplitude"]} for s in p["sines"]]
-    if "chirp" in p:
-        out["chirp"] = {**p["chirp"], "amplitude": f * p["chirp"]["amplitude"]}
-    return out
-
-
-_FACTOR = re.compile(r"x\s*([-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?)\Z")
-
-
-def parse_perturb(text: str) -> list[Perturbation]:
-    """``--perturb KEY=V1,V2,...`` -> one Perturbation per value.
-
-    The values are read as `fatcosim.studies.space.parse_grid` reads a ``--grid`` (TOML values),
-    and ``xF`` is a factor on the scenario's own value of KEY: ``environment.k_e=x0.8,x1.2`` (the
-    whole wall stiffness profile scaled), ``sensor.delay_samples=1``.
-    """
-    key, values = parse_grid(text, "--perturb")
-    out = []
-    for v in values:
-        if isinstance(v, str):
-            m = _FACTOR.match(v.strip())
-            if not m or not math.isfinite(float(m.group(1))):
-                raise TuneError(f"--perturb {text!r}: {v!r} is neither a TOML value nor a factor xF (e.g. x0.8)")
-            out.append(Perturbation(key, None, float(m.group(1))))
-        else:
-            out.append(Perturbation(key, v))
-    return out
-
-
-def _horizon_line(scen, horizons) -> str:
-    """One line: each scenario's scored window and hold horizon."""
-    parts = [f"{s.name}: window {s.run.t_eval:g}-{s.run.stop_time:g} s, "
-             + (f"hold to {h:g} s" if h is not None else "no hold") for s, h in zip(scen, horizons)]
-    return "; ".join(parts)
 
 
 def _default_fmu_ready(scen, stream) -> bool:
@@ -282,155 +85,6 @@ def _default_fmu_ready(scen, stream) -> bool:
         from ..plant.build import ensure_fmu_or_report
         return ensure_fmu_or_report(stream) is not None
     return True
-
-
-# --------------------------------------------------------------------------- files
-
-
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    write_atomic(path, data, path.with_name(path.name + ".tmp"), fsync=True)
-
-
-def _write_history(path: Path, keys: list[str], names: list[str], history: list[dict], hold: bool = False) -> None:
-    held = ("max_abs_ef_window", "growth_ef", "growth_w") if hold else ()
-    header = ["evaluation", "batch", *keys, "objective", "status", *(f"{n}:max_abs_ef" for n in names),
-              *(f"{n}:rms_ef" for n in names), *(f"{n}:status" for n in names),
-              *(f"{n}:{k}" for k in held for n in names)]
-    with replacing(path, path.with_name(path.name + ".tmp")) as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for h in history:
-            mem = h["members"]
-
-            def cell(v):
-                return "" if v is None else (repr(v) if isinstance(v, float) else v)
-            w.writerow([h["evaluation"], h["batch"], *(repr(h["values"][k]) for k in keys), repr(h["objective"]),
-                        h["status"], *(cell(mem[n].get("max_abs_ef")) for n in names),
-                        *(cell(mem[n].get("rms_ef")) for n in names), *(mem[n].get("status") for n in names),
-                        *(cell(mem[n].get(k)) for k in held for n in names)])
-
-
-# --------------------------------------------------------------------------- checkpoint
-
-#: What the checkpoint holds of a tune's state (the live CMA-ES object is rebuilt by replaying).
-_SAVED = ("version", "config", "inputs", "popsize", "n_gen", "generation", "history", "done", "started",
-          "command", "stop")
-
-
-def _sha256_file(path: str | Path) -> str | None:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return None
-
-
-def _sha256_data(data: dict) -> str:
-    # key order is kept (not sorted): JSON objects load in the order written, and the order of a
-    # candidate's members is the order its score was computed in
-    return hashlib.sha256(json.dumps(data).encode()).hexdigest()
-
-
-def _write_checkpoint(path: Path, state: dict) -> None:
-    """Replace ``path`` atomically with the JSON checkpoint of ``state`` and the SHA-256 of its content."""
-    data = {k: state[k] for k in _SAVED}
-    data["sha256"] = _sha256_data(data)
-    _atomic_bytes(path, (json.dumps(data, indent=1) + "\n").encode())
-
-
-def _read_checkpoint(out: Path) -> dict:
-    """The verified content of ``out/checkpoint.json`` (version and SHA-256), or a one-line TuneError.
-
-    A folder with only an older fatcosim's ``checkpoint.pkl`` is refused; the pickle is never opened.
-    """
-    path = out / CHECKPOINT
-    if not path.is_file():
-        if (out / _OLD_CHECKPOINT).exists():
-            raise TuneError(f"{out / _OLD_CHECKPOINT}: a checkpoint of an older fatcosim (pickle) is not loaded "
-                            "(a pickle can run code); start the tune again")
-        raise TuneError(f"{out}: no {CHECKPOINT} to resume from")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        msg = " ".join(str(getattr(exc, "strerror", None) or exc).split())
-        raise TuneError(f"{path}: unreadable checkpoint: {type(exc).__name__}: {msg}") from None
-    if not isinstance(data, dict):
-        raise TuneError(f"{path}: not a fatcosim tune checkpoint (no JSON object)")
-    if data.get("version") != _VERSION:
-        raise TuneError(f"{path}: checkpoint version {data.get('version')!r}, expected {_VERSION}")
-    digest = data.pop("sha256", None)
-    if digest != _sha256_data(data):
-        raise TuneError(f"{path}: the content does not match its sha256 (the file was edited or damaged)")
-    missing = [k for k in _SAVED if k not in data]
-    if missing:
-        raise TuneError(f"{path}: malformed checkpoint: no {', '.join(missing)}")
-    cfg = data["config"]
-    types = {"files": list, "params": list, "objective": str, "ey_weight": (int, float), "budget": int,
-             "seed": int, "popsize": (int, type(None)), "sigma0": (int, float), "sets": list,
-             "fmu": (str, type(None)), "hold": (int, float, type(None)), "perturb": list}
-    if not isinstance(cfg, dict) or set(cfg) != set(types):
-        raise TuneError(f"{path}: malformed checkpoint: the settings are not {', '.join(types)}")
-    for k, t in types.items():
-        v = cfg[k]
-        if not isinstance(v, t) or isinstance(v, bool) or (
-                isinstance(v, list) and not all(isinstance(e, str) for e in v)):
-            raise TuneError(f"{path}: malformed checkpoint: setting {k} = {v!r}")
-    if (not cfg["files"] or cfg["objective"] not in OBJECTIVES or not isinstance(data["inputs"], dict)
-            or not isinstance(data["history"], list) or not data["history"]):
-        raise TuneError(f"{path}: malformed checkpoint: no files, objective, inputs or evaluations")
-    return data
-
-
-def _verify_inputs(path: Path, state: dict) -> None:
-    """Every scenario file of the tune still has the SHA-256 the checkpoint recorded."""
-    for f in state["config"]["files"]:
-        now = _sha256_file(f)
-        if now is None:
-            raise TuneError(f"{path}: scenario file {f} of this tune cannot be read")
-        if now != state["inputs"].get(f):
-            raise TuneError(f"{path}: scenario file {f} changed since the tune started (sha256 differs)")
-
-
-def _replay(path: Path, state: dict, es, ranges, x0_values: dict) -> None:
-    """Feed the checkpoint's generations into the fresh ``es`` (same seed and options), verifying them.
-
-    Generation by generation, ``es.ask()`` must propose exactly (to the bit) the recorded unit-cube
-    points, their values must be the recorded ones, and each recorded objective and status must be
-    the ones of its recorded members; then ``es.tell()`` gets the recorded objectives. Anything else
-    is a one-line TuneError naming the checkpoint and what did not match.
-    """
-    cfg, hist = state["config"], state["history"]
-    obj, w, pop = cfg["objective"], cfg["ey_weight"], es.popsize
-    gen = state["generation"]
-    if state["popsize"] != pop:
-        raise TuneError(f"{path}: population {state['popsize']}, but these settings give {pop}")
-    if state["n_gen"] != max(1, cfg["budget"] // pop):
-        raise TuneError(f"{path}: {state['n_gen']} planned generation(s), but the budget gives "
-                        f"{max(1, cfg['budget'] // pop)}")
-    if not (isinstance(gen, int) and 0 <= gen <= state["n_gen"]) or len(hist) != 1 + gen * pop:
-        raise TuneError(f"{path}: {len(hist)} evaluation(s) recorded, but generation {gen} of population "
-                        f"{pop} needs {1 + gen * pop if isinstance(gen, int) else '?'} (truncated or edited)")
-    for i, h in enumerate(hist):
-        batch = 0 if i == 0 else 1 + (i - 1) // pop
-        if h["evaluation"] != i or h["batch"] != batch:
-            raise TuneError(f"{path}: evaluation {i}: recorded as evaluation {h['evaluation']} of batch "
-                            f"{h['batch']}, expected batch {batch}")
-        members = list(h["members"].values())
-        if h["objective"] != score(members, obj, w) or h["status"] != _worst(h["members"]):
-            raise TuneError(f"{path}: evaluation {i}: the objective or status is not the one of its members")
-    if hist[0]["values"] != x0_values:
-        raise TuneError(f"{path}: evaluation 0: its values are not the first scenario's own values "
-                        f"({x0_values})")
-    for g in range(1, gen + 1):
-        if es.stop():
-            raise TuneError(f"{path}: generation {g}: recorded, but CMA-ES with these settings stops before it")
-        X = es.ask()
-        rec = hist[1 + (g - 1) * pop:1 + g * pop]
-        for x, h in zip(X, rec):
-            values = {r.key: r.value(u) for r, u in zip(ranges, x)}
-            if [float(u) for u in x] != h["point"] or values != h["values"]:
-                raise TuneError(f"{path}: evaluation {h['evaluation']}: not the point CMA-ES proposes with seed "
-                                f"{cfg['seed']} and these settings (the file was edited, or the settings differ)")
-        es.tell(X, [h["objective"] for h in rec])
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -531,14 +185,6 @@ def _best(history: list[dict]) -> dict:
     return min(history[1:] or history, key=lambda h: h["objective"])
 
 
-def _worst(members: dict) -> str:
-    """The first member's status that is not "complete", or "complete"."""
-    for m in members.values():
-        if m["status"] != "complete":
-            return m["status"]
-    return "complete"
-
-
 def _record(history, index, batch, values, members, objective, ey_weight, point=None):
     h = {"evaluation": index, "batch": batch, "values": dict(values), "members": members,
          "objective": score(list(members.values()), objective, ey_weight), "status": _worst(members),
@@ -622,32 +268,20 @@ def _config(files, params, objective, ey_weight, budget, seed, popsize, sigma0, 
             "hold": None if hold is None else float(hold), "perturb": list(perturb)}
 
 
-def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", **options) -> int:
-    """Tune, or carry on a tune (``resume=DIR``); ``options`` are the keywords of `_tune` (``params``,
-    ``objective``, ``budget``, ``seed``, ...); see the module docstring.
+def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params: Sequence[str] = (),
+             objective: str = "worst_max_abs_ef", ey_weight: float = 0.0, budget: int = 400, seed: int = 0,
+             popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
+             jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
+             fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
+             hold: float | None = None, perturb: Sequence[str] | None = None) -> int:
+    """Tune, or carry on a tune (``resume=DIR``), on the study driver (`fatcosim.studies.driver.drive`);
+    see the module docstring.
 
     SIGINT and SIGTERM are recorded from the start, never fatal
     (`fatcosim.engine.interrupt.StopSignals`): the runs in progress are interrupted, the batch
     they belong to is not counted (the checkpoint of the last whole batch stays, for
-    ``--resume``), and the exit status is 130 / 143.
-    """
-    from ..engine.interrupt import StopSignals
-    from ..engine.outdir import run_locked
-
-    with StopSignals() as stop:  # a resumed tune writes into its --resume folder
-        status = run_locked(options.get("resume") or out, options.get("stream"),
-                            lambda: _tune(files, out, stop=stop, **options))
-    return stop.exit_status or status
-
-
-def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params: Sequence[str] = (),
-          objective: str = "worst_max_abs_ef", ey_weight: float = 0.0, budget: int = 400, seed: int = 0,
-          popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
-          jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
-          fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
-          hold: float | None = None, perturb: Sequence[str] | None = None, stop=None) -> int:
-    """Tune, or carry on a tune (``resume=DIR``); `run_tune` does it under a ``stop``
-    (`fatcosim.engine.interrupt.StopSignals`).
+    ``--resume``), and the exit status is 130 / 143. Each generation is one batch of runs
+    (`fatcosim.engine.tasks.Engine.run_many`) on the same engine, whose plant children stay warm.
 
     Returns
     -------
@@ -657,136 +291,154 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
         checkpoint of the last finished batch is kept); 1 also when the engine lost runs (the
         same checkpoint, one line on ``stream``).
     """
-    from ..imports import import_cma
-    cma = import_cma()  # without scipy and pyplot (issue 24: 2-4 s of the tune)
+    from .driver import drive
+    study = _TuneStudy(files, out, dict(params=params, objective=objective, ey_weight=ey_weight, budget=budget,
+                                        seed=seed, popsize=popsize, sigma0=sigma0, sets=sets, resume=resume,
+                                        fmu=fmu, command=command, hold=hold, perturb=perturb))
+    # a resumed tune writes into its --resume folder
+    return drive(study, resume or out, jobs=jobs, scheduler=scheduler, stream=stream)
 
-    from ..engine.interrupt import StopSignals
-    from ..engine.tasks import Engine, EngineError
 
-    stop = stop or StopSignals()  # (not entered: records nothing unless the caller's)
-    from ..scenario.overlay import get_value
+class _TuneStudy(Study):
+    """A tune as the driver runs it: the checks (and a resume's checkpoint replayed into a fresh
+    CMA-ES), the folder's files claimed, evaluation 0 and one batch per generation on the one
+    engine (checkpointed after each), the final runs, then `_finish` (``tune.json`` last)."""
 
-    stream = stream or sys.stderr
-    t_start = time.perf_counter()
-    state = None
-    try:
-        if resume is not None:
-            out = Path(resume)
-            state = _read_checkpoint(out)
-            cfg = state["config"]
-            if hold is not None and float(hold) != cfg["hold"]:
-                raise TuneError(f"{out / CHECKPOINT}: this tune was run with --hold "
-                                f"{'(default)' if cfg['hold'] is None else cfg['hold']}, not {hold}; a resume "
-                                "keeps the tune's settings")
-            if perturb and list(perturb) != cfg["perturb"]:
-                raise TuneError(f"{out / CHECKPOINT}: this tune was run with --perturb "
-                                f"{' '.join(cfg['perturb']) or '(none)'}, not {' '.join(perturb)}; a resume "
-                                "keeps the tune's settings")
-            if state.get("done"):
-                print(f"{out}: this tune is already complete (tune.json); nothing to resume", file=stream)
-                return EXIT_OK
-            _verify_inputs(out / CHECKPOINT, state)
-        else:
-            if not files:
-                raise TuneError("no scenario files given")
-            if not params:
-                raise TuneError("nothing to tune: give --param KEY=LO:HI[:log]")
-            if budget < 1:
-                raise TuneError(f"--budget must be >= 1, got {budget}")
-            if not 0 < sigma0 <= 0.5:
-                raise TuneError(f"--sigma0 must be in (0, 0.5] (the ranges are the unit cube), got {sigma0}")
-            if popsize is not None and popsize < 2:
-                raise TuneError(f"--popsize must be >= 2, got {popsize}")
-            if objective not in OBJECTIVES:
-                raise TuneError(f"unknown objective {objective!r}")
-            ranges = [parse_range(p) for p in params]
+    kind, what = "tune", "the tune"
+
+    def __init__(self, files, out, options: dict) -> None:
+        self.files, self.out, self.o = files, out, options
+
+    def check(self, stream) -> list | None:
+        from ..imports import import_cma
+        cma = import_cma()  # without scipy and pyplot (issue 24: 2-4 s of the tune)
+        from ..scenario.overlay import get_value
+
+        files, out, o = self.files, self.out, self.o
+        params, objective, ey_weight, budget, seed = o["params"], o["objective"], o["ey_weight"], o["budget"], o["seed"]
+        popsize, sigma0, sets, resume, fmu = o["popsize"], o["sigma0"], o["sets"], o["resume"], o["fmu"]
+        hold, perturb = o["hold"], o["perturb"]
+        self.t_start, self.stream = time.perf_counter(), stream
+        state = None
+        try:
+            if resume is not None:
+                out = Path(resume)
+                state = _read_checkpoint(out)
+                cfg = state["config"]
+                if hold is not None and float(hold) != cfg["hold"]:
+                    raise TuneError(f"{out / CHECKPOINT}: this tune was run with --hold "
+                                    f"{'(default)' if cfg['hold'] is None else cfg['hold']}, not {hold}; a resume "
+                                    "keeps the tune's settings")
+                if perturb and list(perturb) != cfg["perturb"]:
+                    raise TuneError(f"{out / CHECKPOINT}: this tune was run with --perturb "
+                                    f"{' '.join(cfg['perturb']) or '(none)'}, not {' '.join(perturb)}; a resume "
+                                    "keeps the tune's settings")
+                if state.get("done"):
+                    print(f"{out}: this tune is already complete (tune.json); nothing to resume", file=stream)
+                    return None
+                _verify_inputs(out / CHECKPOINT, state)
+            else:
+                if not files:
+                    raise TuneError("no scenario files given")
+                if not params:
+                    raise TuneError("nothing to tune: give --param KEY=LO:HI[:log]")
+                if budget < 1:
+                    raise TuneError(f"--budget must be >= 1, got {budget}")
+                if not 0 < sigma0 <= 0.5:
+                    raise TuneError(f"--sigma0 must be in (0, 0.5] (the ranges are the unit cube), got {sigma0}")
+                if popsize is not None and popsize < 2:
+                    raise TuneError(f"--popsize must be >= 2, got {popsize}")
+                if objective not in OBJECTIVES:
+                    raise TuneError(f"unknown objective {objective!r}")
+                ranges = [parse_range(p) for p in params]
+                keys = [r.key for r in ranges]
+                if len(keys) < 2:
+                    raise TuneError("CMA-ES needs at least two --param keys; for one key, `fatcosim sweep "
+                                    "--grid KEY=...` (or --random with --samples) maps it fully")
+                if len(set(keys)) != len(keys):
+                    raise TuneError("a key is given twice in --param")
+                if hold is not None and (not math.isfinite(float(hold)) or float(hold) < 0):
+                    raise TuneError(f"--hold must be 0 (off) or an end time in s, got {hold}")
+                cfg = _config(files, ranges, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu, hold,
+                              perturb or ())
+            files = cfg["files"]
+            ranges = [parse_range(p) for p in cfg["params"]]
             keys = [r.key for r in ranges]
-            if len(keys) < 2:
-                raise TuneError("CMA-ES needs at least two --param keys; for one key, `fatcosim sweep "
-                                "--grid KEY=...` (or --random with --samples) maps it fully")
-            if len(set(keys)) != len(keys):
-                raise TuneError("a key is given twice in --param")
-            if hold is not None and (not math.isfinite(float(hold)) or float(hold) < 0):
-                raise TuneError(f"--hold must be 0 (off) or an end time in s, got {hold}")
-            cfg = _config(files, ranges, objective, ey_weight, budget, seed, popsize, sigma0, sets, fmu, hold,
-                          perturb or ())
-        files = cfg["files"]
-        ranges = [parse_range(p) for p in cfg["params"]]
-        keys = [r.key for r in ranges]
-        base_sets = list(cfg["sets"]) + ([f"plant.fmu={cfg['fmu']}"] if cfg["fmu"] else [])
-        scen = _load(files, base_sets)
-        bad = [s for s in scen if isinstance(s, Exception)]
-        if bad:
-            raise TuneError(str(bad[0]))
-        names = [s.name for s in scen]
-        if len(set(names)) != len(names):
-            raise TuneError("two scenario files have the same name")
-        perturbs = [p for text in cfg["perturb"] for p in parse_perturb(text)]
-        plan = _plan(scen, perturbs)
-        member_names = [n for _, n, _ in plan]
-        if len(set(member_names)) != len(member_names):
-            raise TuneError("a --perturb value is given twice")
-        horizons = [hold_horizon(s.run, cfg["hold"]) for s in scen]
-        x0_values = {}
-        for r in ranges:
-            try:
-                v = get_value(scen[0], r.key)
-            except KeyError:
-                raise TuneError(f"{files[0]}: {r.key}: no such scenario key (a pair element is KEY[0] or "
-                                "KEY[1])") from None
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise TuneError(f"{files[0]}: {r.key}: not a number ({v!r}); tune pairs per element, KEY[0], KEY[1]")
-            x0_values[r.key] = float(v)
-        # every key must be settable on every scenario (validated with the mid-range point)
-        probe = _load(files, base_sets + [f"{r.key}={r.value(0.5)!r}" for r in ranges])
-        bad = [s for s in probe if isinstance(s, Exception)]
-        if bad:
-            raise TuneError(str(bad[0]))
-        # a fresh CMA-ES with the tune's seed and options; a resumed tune replays its checkpoint into it
-        np.random.seed(cfg["seed"] + 1)
-        x0 = [min(0.999, max(0.001, r.unit(x0_values[r.key]))) for r in ranges]
-        opts = {"bounds": [0.0, 1.0], "seed": cfg["seed"] + 1, "verbose": -9, "verb_log": 0,
-                "verb_disp": 0, "verb_filenameprefix": str(Path(out) / "cma_"), "maxfevals": 10 ** 9}
-        if cfg["popsize"]:
-            opts["popsize"] = cfg["popsize"]
-        es = cma.CMAEvolutionStrategy(x0, cfg["sigma0"], opts)
-        if state is not None:
-            try:
-                _replay(out / CHECKPOINT, state, es, ranges, x0_values)
-            except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-                raise TuneError(f"{out / CHECKPOINT}: malformed checkpoint: {type(exc).__name__}: {exc}") from None
-            state["es"] = es
-    except (TuneError, SpaceError, SweepError) as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    if not _default_fmu_ready(scen, stream):
-        return EXIT_BUILD
-    from ..engine.outdir import OutputError, OwnedFolder, write_failure
-    out = Path(out)
-    obj, w = cfg["objective"], cfg["ey_weight"]
-    try:  # a fresh tune replaces a previous tune's files (all listed in its marker); nothing else
-        owned = OwnedFolder(out, "tune", resume=state is not None)
-        # every file a tune writes, listed before any is written (a listed file not written is fine)
+            base_sets = list(cfg["sets"]) + ([f"plant.fmu={cfg['fmu']}"] if cfg["fmu"] else [])
+            scen = _load(files, base_sets)
+            bad = [s for s in scen if isinstance(s, Exception)]
+            if bad:
+                raise TuneError(str(bad[0]))
+            names = [s.name for s in scen]
+            if len(set(names)) != len(names):
+                raise TuneError("two scenario files have the same name")
+            perturbs = [p for text in cfg["perturb"] for p in parse_perturb(text)]
+            plan = _plan(scen, perturbs)
+            member_names = [n for _, n, _ in plan]
+            if len(set(member_names)) != len(member_names):
+                raise TuneError("a --perturb value is given twice")
+            horizons = [hold_horizon(s.run, cfg["hold"]) for s in scen]
+            x0_values = {}
+            for r in ranges:
+                try:
+                    v = get_value(scen[0], r.key)
+                except KeyError:
+                    raise TuneError(f"{files[0]}: {r.key}: no such scenario key (a pair element is KEY[0] or "
+                                    "KEY[1])") from None
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    raise TuneError(f"{files[0]}: {r.key}: not a number ({v!r}); tune pairs per element, KEY[0], KEY[1]")
+                x0_values[r.key] = float(v)
+            # every key must be settable on every scenario (validated with the mid-range point)
+            probe = _load(files, base_sets + [f"{r.key}={r.value(0.5)!r}" for r in ranges])
+            bad = [s for s in probe if isinstance(s, Exception)]
+            if bad:
+                raise TuneError(str(bad[0]))
+            # a fresh CMA-ES with the tune's seed and options; a resumed tune replays its checkpoint into it
+            np.random.seed(cfg["seed"] + 1)
+            x0 = [min(0.999, max(0.001, r.unit(x0_values[r.key]))) for r in ranges]
+            opts = {"bounds": [0.0, 1.0], "seed": cfg["seed"] + 1, "verbose": -9, "verb_log": 0,
+                    "verb_disp": 0, "verb_filenameprefix": str(Path(out) / "cma_"), "maxfevals": 10 ** 9}
+            if cfg["popsize"]:
+                opts["popsize"] = cfg["popsize"]
+            es = cma.CMAEvolutionStrategy(x0, cfg["sigma0"], opts)
+            if state is not None:
+                try:
+                    _replay(out / CHECKPOINT, state, es, ranges, x0_values)
+                except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+                    raise TuneError(f"{out / CHECKPOINT}: malformed checkpoint: {type(exc).__name__}: {exc}") from None
+                state["es"] = es
+        except (TuneError, SpaceError, SweepError) as exc:
+            raise StudyInputError(str(exc)) from None
+        if not _default_fmu_ready(scen, stream):
+            raise BuildFailed()
+        out = Path(out)
+        self.not_written = f"no tune.json written; resume with: fatcosim tune --resume {out}"
+        self.resume = state is not None
+        self.__dict__.update(out=out, state=state, cfg=cfg, files=files, ranges=ranges, keys=keys,
+                             base_sets=base_sets, scen=scen, names=names, plan=plan, member_names=member_names,
+                             horizons=horizons, x0_values=x0_values, es=es)
+        return []
+
+    def claim(self, owned) -> None:
+        out, state, names = self.out, self.state, self.names
         owned.claim(*(n + t for n in (CHECKPOINT, "history.csv", "best.toml", "tune.json") for t in ("", ".tmp")),
                     "convergence.png", *(f"{n}_force.png" for n in names))
         if state is not None:
             (out / "tune.json").unlink(missing_ok=True)
-    except OutputError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    except OSError as exc:
-        print(f"error: {out}: cannot write the tune here: {exc.strerror or exc}", file=stream)
-        return EXIT_INPUT
 
-    def save_checkpoint(st):
-        _write_checkpoint(out / CHECKPOINT, st)
-        _write_history(out / "history.csv", keys, member_names, st["history"], any(h is not None for h in horizons))
+    def _save_checkpoint(self, st) -> None:
+        _write_checkpoint(self.out / CHECKPOINT, st)
+        _write_history(self.out / "history.csv", self.keys, self.member_names, st["history"],
+                       any(h is not None for h in self.horizons))
 
-    engine_info: dict = {}
-    try:
-        with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
-            stop.on_stop = engine.interrupt
-            engine_info = dict(engine.info)
+    def run(self, engine, done) -> int | None:
+        stop, stream, out, es, state, cfg = done.stop, self.stream, self.out, self.es, self.state, self.cfg
+        files, plan, horizons, base_sets, ranges, keys = (self.files, self.plan, self.horizons, self.base_sets,
+                                                          self.ranges, self.keys)
+        scen, x0_values, t_start, save_checkpoint = self.scen, self.x0_values, self.t_start, self._save_checkpoint
+        obj, w, command = cfg["objective"], cfg["ey_weight"], self.o["command"]
+        self.engine_info = dict(done.engine_info)
+        try:
             if state is None:
                 n_gen = max(1, cfg["budget"] // es.popsize)
                 print(f"fatcosim tune: {len(keys)} key(s), {len(files)} scenario(s) x {len(plan) // len(files)} "
@@ -838,26 +490,18 @@ def _tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, params:
                 vh = [hold_horizon(s.run, None) for s in scen]
                 vm, _ = _evaluate(engine, files, plan, vh, base_sets, [best["values"]], 0, stop=stop)
                 verify = (vm[0], vh)
-    except _Halt as exc:
-        head = f"{stop.name}: stopped" if stop.signum is not None else f"error: {exc}"
-        print(f"{head}; the checkpoint of the last finished batch is in {out / CHECKPOINT}; carry on with: "
-              f"fatcosim tune --resume {out}" if (out / CHECKPOINT).is_file() else f"{head}; nothing to resume",
-              file=stream)
-        return stop.exit_status or EXIT_FAILED
-    except EngineError as exc:
-        print(f"error: {exc}" if stop.signum is None else f"{stop.name}: no run started", file=stream)
-        return stop.exit_status or EXIT_INPUT
-    except OSError as exc:  # a full disk: one line; the last checkpoint written whole stays
-        print(write_failure(str(out), exc, f"no tune.json written; resume with: fatcosim tune --resume {out}"),
-              file=stream)
-        return EXIT_FAILED
-    try:
-        return _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream,
-                       plan, horizons, verify)
-    except OSError as exc:
-        print(write_failure(str(out), exc, f"no tune.json written; resume with: fatcosim tune --resume {out}"),
-              file=stream)
-        return EXIT_FAILED
+        except _Halt as exc:
+            head = f"{stop.name}: stopped" if stop.signum is not None else f"error: {exc}"
+            print(f"{head}; the checkpoint of the last finished batch is in {out / CHECKPOINT}; carry on with: "
+                  f"fatcosim tune --resume {out}" if (out / CHECKPOINT).is_file() else f"{head}; nothing to resume",
+                  file=stream)
+            return stop.exit_status or EXIT_FAILED
+        self.state, self.members, self.cols, self.best, self.verify = state, members, cols, best, verify
+        return None
+
+    def finish(self, done, stream) -> int:
+        return _finish(self.out, self.state, self.ranges, self.keys, self.names, self.scen, self.members, self.cols,
+                       self.best, self.engine_info, self.t_start, stream, self.plan, self.horizons, self.verify)
 
 
 def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream,
