@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TextIO
 
 from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
+from .driver import BuildFailed, StudyInputError
 from .figures import FIGURE_ROWS, STOPPED_FIGURE_ROWS, FigureSpec, _render_figures, make_figure, plan_figures
 from .page import _versions, _write_report, markdown_to_html
 from .verdicts import AGREE_TOL, _num, _regime, claim_bound, diffs, meant_to_diverge, verdict
@@ -151,6 +152,38 @@ def _check_report_out(out: Path) -> None:
     check_output_root(out.parent if str(out.parent) else Path("."), [out.name], kind=None)
 
 
+def _checked_inputs(paths, fmu, sets, force: bool, stream):
+    """The report's scenarios, checked before anything runs: ``(files, scenarios, run_scenarios,
+    default_fmu)``, ``run_scenarios`` on the default plant FMU (``fmu``, or the built one) where
+    a scenario names none. Raises `StudyInputError` (exit status 2) or `BuildFailed` (3)."""
+    import dataclasses
+
+    try:
+        files = collect_files(paths)
+        scenarios = load_all(files, sets, force)
+    except ReportError as exc:
+        raise StudyInputError(str(exc)) from None
+    default_fmu = None
+    if fmu is not None:
+        default_fmu = Path(fmu)
+        if not default_fmu.is_file():
+            raise StudyInputError(f"{fmu}: no such plant FMU")
+    elif any(s.plant.fmu is None for s in scenarios):
+        from ..plant.build import ensure_fmu_or_report
+        default_fmu = ensure_fmu_or_report(stream)
+        if default_fmu is None:
+            raise BuildFailed()
+        default_fmu = Path(default_fmu)
+    # an explicit fmu replaces the default one only (a scenario's own plant.fmu is kept)
+    run_scenarios = [dataclasses.replace(s, plant=dataclasses.replace(s.plant, fmu=default_fmu))
+                     if s.plant.fmu is None else s for s in scenarios]
+    from ..engine.batch import check_plants
+    problem = check_plants(run_scenarios, [s.plant.fmu for s in run_scenarios])
+    if problem:
+        raise StudyInputError(problem)
+    return files, scenarios, run_scenarios, default_fmu
+
+
 def generate_report(paths=None, out: str | Path = "report", jobs: int | None = None, *,
                     fmu: str | Path | None = None, stream: TextIO | None = None, sets=(),
                     scheduler: str | None = None, force: bool = False) -> int:
@@ -181,42 +214,20 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
         output folder fatcosim may not replace (one line on ``stream``, nothing run); 3 building the plant FMU failed;
         130 / 143 stopped by SIGINT / SIGTERM (a report of what finished, marked interrupted).
     """
-    import dataclasses
-
     from ..engine.interrupt import StopSignals, exit_status
     from ..engine.outdir import OutputError, OutputLock, StagedDir, remove_stale, write_failure
-    from ..engine.tasks import Engine, EngineError, RunSpec
 
     stream = stream or sys.stderr
     t_start = time.perf_counter()
     started = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     paths = list(paths) if paths else [DEFAULT_SCENARIOS]
     try:
-        files = collect_files(paths)
-        scenarios = load_all(files, sets, force)
-    except ReportError as exc:
+        files, scenarios, run_scenarios, default_fmu = _checked_inputs(paths, fmu, sets, force, stream)
+    except StudyInputError as exc:
         print(f"error: {exc}", file=stream)
         return EXIT_INPUT
-    default_fmu = None
-    if fmu is not None:
-        default_fmu = Path(fmu)
-        if not default_fmu.is_file():
-            print(f"error: {fmu}: no such plant FMU", file=stream)
-            return EXIT_INPUT
-    elif any(s.plant.fmu is None for s in scenarios):
-        from ..plant.build import ensure_fmu_or_report
-        default_fmu = ensure_fmu_or_report(stream)
-        if default_fmu is None:
-            return EXIT_BUILD
-        default_fmu = Path(default_fmu)
-    # an explicit fmu replaces the default one only (a scenario's own plant.fmu is kept)
-    run_scenarios = [dataclasses.replace(s, plant=dataclasses.replace(s.plant, fmu=default_fmu))
-                     if s.plant.fmu is None else s for s in scenarios]
-    from ..engine.batch import check_plants
-    problem = check_plants(run_scenarios, [s.plant.fmu for s in run_scenarios])
-    if problem:
-        print(f"error: {problem}", file=stream)
-        return EXIT_INPUT
+    except BuildFailed:
+        return EXIT_BUILD
     out = Path(out)
     try:
         _check_report_out(out)
@@ -233,9 +244,8 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
         try:
             staged = StagedDir(out.parent, out.name, "report")
             with stop:
-                status = _run_report(staged.path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu,
-                                     paths, started, t_start, stream, Engine, EngineError, RunSpec,
-                                     stop, exit_status)
+                run = _ReportRun(staged.path, files, scenarios, default_fmu, paths, started, t_start, stream, stop)
+                status = run.run(run_scenarios, jobs, scheduler)
                 if status == EXIT_INPUT or not (staged.path / "summary.json").is_file():
                     return status  # nothing ran: the previous report (if any) stays
                 staged.commit()
@@ -257,106 +267,131 @@ def generate_report(paths=None, out: str | Path = "report", jobs: int | None = N
     return status
 
 
-def _run_report(work: Path, files, scenarios, run_scenarios, jobs, scheduler, default_fmu, paths, started,
-                t_start, stream, Engine, EngineError, RunSpec, stop, exit_status) -> int:
-    runs_root = work / "runs"
-    runs_root.mkdir(parents=True, exist_ok=True)
-    N = len(scenarios)
-    by_name = {s.name: s for s in scenarios}
-    file_of = {s.name: str(f) for f, s in zip(files, scenarios)}
-    results: dict[str, dict] = {}
-    try:
-        engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler, stream=stream)
-        stop.on_stop = engine.interrupt
-        engine.start()  # a signal meanwhile is recorded (and answered just below)
-    except EngineError as exc:
-        if stop.signum is None:
-            print(f"error: {exc}", file=stream)
-            return EXIT_INPUT
-    if stop.signum is not None:
-        engine.close()
-        print(f"{stop.name}: stopped while the engine started; no run started, no report written", file=stream)
-        return exit_status(stop.signum)
-    engine_info = engine.info
-    where = (f"a local Dask cluster of {engine_info['workers']} worker(s)" if engine_info.get("local_cluster")
-             else f"the Dask scheduler at {engine_info['scheduler']} ({engine_info['workers']} worker(s))"
-             if engine_info["engine"] == "dask" else "a child process of this one")
-    print(f"fatcosim report: {N} scenario(s) on {where} -> {Path(str(work)).parent / _final_name(work)}/",
-          file=stream, flush=True)
+class _ReportRun:
+    """One report's runs and files, in its staged folder ``work``, under ``stop`` (the command's
+    `fatcosim.engine.interrupt.StopSignals`): :meth:`run` starts the engine, writes each run's
+    folder as it comes back, then the figures, ``report.md``, ``report.html`` and, last,
+    ``summary.json``; it returns the exit status."""
 
-    def record(outcome) -> None:
-        s = by_name[outcome.label]
-        # after a signal the run folders get no figures of their own (under load one run's
-        # pair took 17 s; the report's figures below keep their window)
-        r = _write_run(runs_root, s, outcome, _max_rows(stop), plots=stop.signum is None)
-        r["file"] = file_of[s.name]
-        outcome.columns = None  # written: free the samples
-        results[s.name] = r
-        if outcome.status != "lost":  # the lost runs are one line together, below
-            print(f"[{len(results)}/{N}] " + _progress_line(r), file=stream, flush=True)
+    def __init__(self, work: Path, files, scenarios, default_fmu, paths, started: str, t_start: float,
+                 stream, stop) -> None:
+        self.work, self.files, self.scenarios, self.default_fmu = work, files, scenarios, default_fmu
+        self.paths, self.started, self.t_start, self.stream, self.stop = paths, started, t_start, stream, stop
+        self.results: dict[str, dict] = {}
 
-    specs = [RunSpec(s, s.name, keep_samples=True) for s in run_scenarios]
-    try:
-        for outcome in engine.run_many(specs, stop=stop):
-            if outcome.label not in results:
-                record(outcome)
-    finally:
-        engine.close()
-    # a signal that came after every run was back (while the engine closed) interrupted nothing
-    interrupted = stop.signum is not None and (len(results) < N or any(
-        r["metrics"].get("status") == "interrupted" for r in results.values()))
-    n_lost = sum(1 for r in results.values() if r["metrics"].get("status") == "lost")
-    if engine.lost or n_lost:
-        print(f"error: {engine.lost or 'the engine lost runs'}: {n_lost} of {N} run(s) not finished "
-              "(status lost); the report is incomplete", file=stream, flush=True)
-    if interrupted:
-        print(f"interrupted: writing the report of the {len(results)} finished scenario(s)", file=stream)
-    # the report covers the scenarios that have an outcome
-    scenarios = [s for s in scenarios if s.name in results]
-    specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
-    manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop), lambda: _may_draw(stop))
-    left_out = len(specs) - len(manifest)  # (after a signal: mostly those not drawn in time)
-    if stop.signum is not None and left_out:
-        print(f"{stop.name}: {left_out} figure(s) left out to stop quickly (the report again draws them)",
-              file=stream)
-    wall = time.perf_counter() - t_start
-    text = _write_report(work, scenarios, results, manifest, wall, started, default_fmu, [str(p) for p in paths],
-                         interrupted=stop.name if interrupted else None, engine_info=engine_info, n_planned=N)
-    (work / "report.html").write_text(markdown_to_html(text))
-    statuses: dict[str, int] = {}
-    for r in results.values():
-        st = r["metrics"].get("status", "complete")
-        statuses[st] = statuses.get(st, 0) + 1
-    summary = {"generated": started, "wall_s": wall, "versions": _versions(),
-               "inputs": [str(p) for p in paths], "agree_tol": AGREE_TOL,
-               "interrupted": interrupted, "interrupted_by": stop.name if interrupted else None,
-               "planned": N, "finished": len(results), "statuses": statuses,
-               # every planned run came back with its own result: not interrupted, none lost
-               "complete": not interrupted and not n_lost and len(results) == N, "lost": n_lost,
-               "figures_left_out": left_out if stop.signum is not None else 0,
-               "engine": engine_info, "scenarios": {}}
-    status = EXIT_FAILED if interrupted else EXIT_OK
-    for s in scenarios:
-        r = results[s.name]
-        m = r["metrics"]
-        d = diffs(m)
-        bound = claim_bound(s.paper_claim)
-        summary["scenarios"][s.name] = {
-            "file": r["file"], "regime": _regime(s), "paper_claim": s.paper_claim, "description": s.description,
-            "status": m.get("status"), "reason": m.get("reason"), "t_reached": m.get("t_reached"),
-            "metrics": m, "wall_total_s": r["wall_total_s"], "verdict": verdict(m, s.paper_claim),
-            "diff_max_abs_ef": d["max_abs_ef"], "diff_rms_ef": d["rms_ef"],
-            "claim_bound": bound,
-            "claim_holds": (m["max_abs_ef"] < bound) if (bound is not None and m.get("stable")
-                                                         and m.get("max_abs_ef") is not None) else None,
-            "meant_to_diverge": meant_to_diverge(m)}
-        if not m.get("stable") and not (meant_to_diverge(m) and m.get("status") == "diverged"):
-            status = EXIT_FAILED
-    (work / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    n_bad = sum(1 for s in scenarios if not results[s.name]["metrics"].get("stable"))
-    print(f"wrote {Path(str(work)).parent / _final_name(work) / 'report.md'} ({len(manifest)} figures; "
-          f"{n_bad} of {len(scenarios)} stopped early) in {wall:.1f} s", file=stream)
-    return exit_status(stop.signum) if interrupted else status
+    def run(self, run_scenarios, jobs, scheduler) -> int:
+        """The runs on the engine (``jobs`` workers at most one per scenario, or ``scheduler``'s),
+        then the report's files; the exit status."""
+        from ..engine.interrupt import exit_status
+        from ..engine.tasks import Engine, EngineError, RunSpec
+
+        work, files, scenarios, stream, stop = self.work, self.files, self.scenarios, self.stream, self.stop
+        runs_root = work / "runs"
+        runs_root.mkdir(parents=True, exist_ok=True)
+        N = len(scenarios)
+        by_name = {s.name: s for s in scenarios}
+        file_of = {s.name: str(f) for f, s in zip(files, scenarios)}
+        results = self.results
+        try:
+            engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler, stream=stream)
+            stop.on_stop = engine.interrupt
+            engine.start()  # a signal meanwhile is recorded (and answered just below)
+        except EngineError as exc:
+            if stop.signum is None:
+                print(f"error: {exc}", file=stream)
+                return EXIT_INPUT
+        if stop.signum is not None:
+            engine.close()
+            print(f"{stop.name}: stopped while the engine started; no run started, no report written", file=stream)
+            return exit_status(stop.signum)
+        engine_info = engine.info
+        where = (f"a local Dask cluster of {engine_info['workers']} worker(s)" if engine_info.get("local_cluster")
+                 else f"the Dask scheduler at {engine_info['scheduler']} ({engine_info['workers']} worker(s))"
+                 if engine_info["engine"] == "dask" else "a child process of this one")
+        print(f"fatcosim report: {N} scenario(s) on {where} -> {Path(str(work)).parent / _final_name(work)}/",
+              file=stream, flush=True)
+
+        def record(outcome) -> None:
+            s = by_name[outcome.label]
+            # after a signal the run folders get no figures of their own (under load one run's
+            # pair took 17 s; the report's figures below keep their window)
+            r = _write_run(runs_root, s, outcome, _max_rows(stop), plots=stop.signum is None)
+            r["file"] = file_of[s.name]
+            outcome.columns = None  # written: free the samples
+            results[s.name] = r
+            if outcome.status != "lost":  # the lost runs are one line together, below
+                print(f"[{len(results)}/{N}] " + _progress_line(r), file=stream, flush=True)
+
+        specs = [RunSpec(s, s.name, keep_samples=True) for s in run_scenarios]
+        try:
+            for outcome in engine.run_many(specs, stop=stop):
+                if outcome.label not in results:
+                    record(outcome)
+        finally:
+            engine.close()
+        return self._write(engine, N, engine_info)
+
+    def _write(self, engine, N: int, engine_info: dict) -> int:
+        """The report's figures and files from the outcomes in :attr:`results`; the exit status."""
+        from ..engine.interrupt import exit_status
+
+        work, scenarios, stream, stop, results = self.work, self.scenarios, self.stream, self.stop, self.results
+        started, t_start, default_fmu, paths = self.started, self.t_start, self.default_fmu, self.paths
+        # a signal that came after every run was back (while the engine closed) interrupted nothing
+        interrupted = stop.signum is not None and (len(results) < N or any(
+            r["metrics"].get("status") == "interrupted" for r in results.values()))
+        n_lost = sum(1 for r in results.values() if r["metrics"].get("status") == "lost")
+        if engine.lost or n_lost:
+            print(f"error: {engine.lost or 'the engine lost runs'}: {n_lost} of {N} run(s) not finished "
+                  "(status lost); the report is incomplete", file=stream, flush=True)
+        if interrupted:
+            print(f"interrupted: writing the report of the {len(results)} finished scenario(s)", file=stream)
+        # the report covers the scenarios that have an outcome
+        scenarios = [s for s in scenarios if s.name in results]
+        specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
+        manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop), lambda: _may_draw(stop))
+        left_out = len(specs) - len(manifest)  # (after a signal: mostly those not drawn in time)
+        if stop.signum is not None and left_out:
+            print(f"{stop.name}: {left_out} figure(s) left out to stop quickly (the report again draws them)",
+                  file=stream)
+        wall = time.perf_counter() - t_start
+        text = _write_report(work, scenarios, results, manifest, wall, started, default_fmu, [str(p) for p in paths],
+                             interrupted=stop.name if interrupted else None, engine_info=engine_info, n_planned=N)
+        (work / "report.html").write_text(markdown_to_html(text))
+        statuses: dict[str, int] = {}
+        for r in results.values():
+            st = r["metrics"].get("status", "complete")
+            statuses[st] = statuses.get(st, 0) + 1
+        summary = {"generated": started, "wall_s": wall, "versions": _versions(),
+                   "inputs": [str(p) for p in paths], "agree_tol": AGREE_TOL,
+                   "interrupted": interrupted, "interrupted_by": stop.name if interrupted else None,
+                   "planned": N, "finished": len(results), "statuses": statuses,
+                   # every planned run came back with its own result: not interrupted, none lost
+                   "complete": not interrupted and not n_lost and len(results) == N, "lost": n_lost,
+                   "figures_left_out": left_out if stop.signum is not None else 0,
+                   "engine": engine_info, "scenarios": {}}
+        status = EXIT_FAILED if interrupted else EXIT_OK
+        for s in scenarios:
+            r = results[s.name]
+            m = r["metrics"]
+            d = diffs(m)
+            bound = claim_bound(s.paper_claim)
+            summary["scenarios"][s.name] = {
+                "file": r["file"], "regime": _regime(s), "paper_claim": s.paper_claim, "description": s.description,
+                "status": m.get("status"), "reason": m.get("reason"), "t_reached": m.get("t_reached"),
+                "metrics": m, "wall_total_s": r["wall_total_s"], "verdict": verdict(m, s.paper_claim),
+                "diff_max_abs_ef": d["max_abs_ef"], "diff_rms_ef": d["rms_ef"],
+                "claim_bound": bound,
+                "claim_holds": (m["max_abs_ef"] < bound) if (bound is not None and m.get("stable")
+                                                             and m.get("max_abs_ef") is not None) else None,
+                "meant_to_diverge": meant_to_diverge(m)}
+            if not m.get("stable") and not (meant_to_diverge(m) and m.get("status") == "diverged"):
+                status = EXIT_FAILED
+        (work / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        n_bad = sum(1 for s in scenarios if not results[s.name]["metrics"].get("stable"))
+        print(f"wrote {Path(str(work)).parent / _final_name(work) / 'report.md'} ({len(manifest)} figures; "
+              f"{n_bad} of {len(scenarios)} stopped early) in {wall:.1f} s", file=stream)
+        return exit_status(stop.signum) if interrupted else status
 
 
 def _may_draw(stop) -> bool:
