@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import signal
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -36,9 +34,9 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
-from ..atomic import write_atomic
 from ..scenario.schema import Scenario
-from .interrupt import STOP_SIGNALS, StopSignals, Stopped
+from .dask_worker import _dask_batch, _interrupt_children
+from .interrupt import StopSignals, Stopped
 
 __all__ = ["STATUSES", "RunSpec", "RunOutcome", "run_spec", "Engine", "EngineError", "SCHEDULER_ENV"]
 
@@ -175,51 +173,7 @@ def run_spec(spec: RunSpec) -> RunOutcome:
     return _run_in(_local_runner(), spec, fmu)
 
 
-# --------------------------------------------------------------------------- on a Dask worker
-
-
-def _worker_fmu(digest: str, name: str, data: bytes) -> Path:
-    """The FMU's bytes as a file on this worker (written once per content)."""
-    folder = Path(tempfile.gettempdir()) / f"fatcosim-fmus-{os.getuid()}" / digest
-    path = folder / name
-    if not path.is_file():
-        folder.mkdir(parents=True, exist_ok=True)
-        write_atomic(path, data, folder / f".{name}.{os.getpid()}.{threading.get_ident()}.part")
-    return path
-
-
-def _dask_task(spec: RunSpec, fmu_name: str, digest: str, data: bytes, shown_fmu: str) -> RunOutcome:
-    """A Dask task: the run in this worker's child process. Never raises for what the plant does."""
-    t0 = time.perf_counter()
-    try:
-        path = _worker_fmu(digest, fmu_name, data)
-        outcome = _run_in(_local_runner(), spec, path, shown_fmu)
-    except Exception as exc:  # pragma: no cover - a bug on the worker's side: this run's failure only
-        outcome = _failed_outcome(spec, f"run failed on the worker: {type(exc).__name__}: {exc}",
-                                  wall=time.perf_counter() - t0)
-    try:
-        from distributed import get_worker
-        outcome.metrics["worker"] = get_worker().address
-    except Exception:  # pragma: no cover - not on a worker
-        pass
-    return outcome
-
-
-#: Tokens of the run_many calls stopped on this worker (their batches run no further spec).
-_STOPPED: set = set()
-
-
-def _dask_batch(items: list, blobs: dict, token: str) -> list[RunOutcome]:
-    """A Dask task of several short runs, one after the other in this worker's child process
-    (amortises Dask's per-task latency); stops early when its ``run_many`` was stopped."""
-    outs = []
-    for spec, fmu_name, digest, shown in items:
-        if token in _STOPPED:
-            break
-        outs.append(_dask_task(spec, fmu_name, digest, blobs[digest], shown))
-        if outs[-1].status == "interrupted":
-            break
-    return outs
+# --------------------------------------------------------------------------- Dask tasks (the worker side: `fatcosim.engine.dask_worker`)
 
 
 def _batches(specs: list, workers: int, batch: int | None) -> list[list]:
@@ -246,28 +200,6 @@ def _batches(specs: list, workers: int, batch: int | None) -> list[list]:
 #: Steps a Dask task should hold at least, when specs are grouped automatically (a few
 #: tenths of a second of loop: Dask's own latency per task is some milliseconds).
 BATCH_STEPS = 20_000
-
-
-def _interrupt_children(token: str | None = None) -> int:
-    """On a worker (``Client.run``): interrupt the runs in progress (and stop the batches of
-    ``token``); how many runs there were."""
-    from .child import all_runners
-    if token is not None:
-        _STOPPED.add(token)
-    busy = [r for r in all_runners() if r.busy]
-    for r in busy:
-        r.interrupt()
-    return len(busy)
-
-
-def dask_setup(worker) -> None:
-    """Dask's preload hook, run in each worker process of the engine's local cluster as it starts:
-    ignore SIGINT and SIGTERM, which reach the whole process group (the command decides; its
-    :meth:`Engine.stop` interrupts the runs, :meth:`Engine.close` ends the workers). The plant's
-    child processes set their own handlers."""
-    if threading.current_thread() is threading.main_thread():
-        for sig in STOP_SIGNALS:
-            signal.signal(sig, signal.SIG_IGN)
 
 
 # --------------------------------------------------------------------------- the engine's own children
@@ -380,7 +312,7 @@ class Engine:
                 self.client = Client(self.scheduler, timeout="10s")
             else:
                 n = max(1, self.jobs or os.cpu_count() or 1)
-                # The worker processes ignore SIGINT and SIGTERM (dask_setup below, run first thing
+                # The worker processes ignore SIGINT and SIGTERM (`dask_worker.dask_setup`, run first thing
                 # in each of them): the signal that timeout, systemd, docker stop or a Ctrl-C sends to
                 # the whole process group never kills them, the command stops the runs (stop()) and
                 # closes the cluster. This process keeps its handlers meanwhile: a signal that comes
@@ -393,7 +325,7 @@ class Engine:
                     # a run's own failures come back as outcomes, never through these logs
                     self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                 dashboard_address=None, silence_logs=logging.CRITICAL,
-                                                preload=[__name__])
+                                                preload=["fatcosim.engine.dask_worker"])
                 self.client = Client(self.cluster)
         except Exception as exc:
             self.close()
