@@ -6,7 +6,6 @@ saved and restored, and the feedthrough declared and real."""
 from __future__ import annotations
 
 import dataclasses
-import functools
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -20,7 +19,8 @@ from fatcosim.cli import main
 from fatcosim.engine.master import run_scenario
 from fatcosim.export import fmu_controller
 from fatcosim.export.controller import OUTPUTS, build_controller_fmu, guid
-from fatcosim.scenario.schema import load_scenario
+from fatcosim.scenario.config import fmu_variant
+from fatcosim.scenario.schema import ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper"
@@ -139,28 +139,36 @@ def test_only_fmi3_symbols_are_exported(fat3, tmp_path):
     assert not {"fat_step", "fmu_core_new", "fc_do_step"} & symbols
 
 
-def _law(monkeypatch, **kw):
-    """master.py builds FMUControllerLaw(scenario): this variant instead."""
-    monkeypatch.setattr(fmu_controller, "FMUControllerLaw",
-                        functools.partial(fmu_controller.FMUControllerLaw, **kw))
-
-
 @pytest.mark.parametrize("coupling", ["sequential", "jacobi"])
-@pytest.mark.parametrize("fmi, feedthrough", [(3, False), (3, True), (2, True)])
-def test_fmu_variant_equals_the_kernel(plant_fmu, monkeypatch, fmi, feedthrough, coupling):
-    """fatcosim stepping the FMI 3.0 FMU, or the feedthrough variant (read after the inputs of
-    t_k are set: a sequential loop over it), gives the built-in kernel's run. The same kernel
-    source on the same doubles in the same order: equal to the bit, which the 1e-12 N of the
-    FMI 2.0 test (40 ulp of 25 N) contains."""
+@pytest.mark.parametrize("impl", ["fmu3", "fmu3-feedthrough", "fmu-feedthrough"])
+def test_fmu_variant_equals_the_kernel(plant_fmu, impl, coupling):
+    """``controller.implementation = "fmu3"`` / ``"...-feedthrough"``: fatcosim stepping the
+    FMI 3.0 FMU, or the feedthrough variant (read after the inputs of t_k are set: a
+    sequential loop over it), gives the built-in kernel's run. The same kernel source on the
+    same doubles in the same order: equal to the bit, which the 1e-12 N of the FMI 2.0 test
+    (40 ulp of 25 N) contains."""
     sets = [f"plant.fmu={plant_fmu}", f"run.coupling={coupling}"]
     a = run_scenario(load_scenario(CASE, sets))
-    _law(monkeypatch, fmi=fmi, feedthrough=feedthrough)
-    b = run_scenario(load_scenario(CASE, sets + ["controller.implementation=fmu"]))
+    b = run_scenario(load_scenario(CASE, sets + [f"controller.implementation={impl}"]))
     assert len(a.columns["f_e"]) == len(b.columns["f_e"])
     assert (a.metrics["status"], a.metrics["reason"]) == (b.metrics["status"], b.metrics["reason"])
     for k in ("f_e", "tau1", "tau2", "x", "y", "w_norm"):
         np.testing.assert_allclose(b.columns[k], a.columns[k], rtol=0, atol=1e-12, err_msg=k)
         np.testing.assert_array_equal(b.columns[k], a.columns[k], err_msg=k)
+
+
+@pytest.mark.parametrize("impl, fmi, feedthrough", [
+    ("fmu", 2, False), ("fmu3", 3, False), ("fmu-feedthrough", 2, True), ("fmu3-feedthrough", 3, True)])
+def test_the_implementation_names_the_fmu_variant(impl, fmi, feedthrough):
+    assert fmu_variant(impl) == (fmi, feedthrough)
+    assert load_scenario(CASE, [f"controller.implementation={impl}"]).controller.implementation == impl
+
+
+def test_a_non_fmu_implementation_has_no_variant():
+    with pytest.raises(ValueError, match="'fast'"):
+        fmu_variant("fast")
+    with pytest.raises(ScenarioError, match="controller.implementation.*'fmu3'"):
+        load_scenario(CASE, ["controller.law=adaptive_pid", "controller.implementation=fmu3"])
 
 
 def test_fmi3_state_round_trip_restores_weights_and_integrators(fat3, trace):

@@ -281,7 +281,7 @@ def test_unknown_key_lists_allowed(tmp_path):
 @pytest.mark.parametrize("old, new, key, hint", [
     ("k_f = 30.0", "k_f = 30.0\nK_f = 3.0", "controller.K_f", "k_f"),        # case only
     ("k_f = 30.0", "k_f = 30.0\nn_basi = 3", "controller.n_basi", "n_basis"),  # one letter missing
-    ("k_f = 30.0", "k_f = 30.0\nimplementation = 'fmu3'", "controller.implementation", "fmu"),
+    ("k_f = 30.0", "k_f = 30.0\nimplementation = 'fmuu'", "controller.implementation", "fmu"),
     ("k_f = 30.0", "k_f = 30.0\nlaw = 'Fat'", "controller.law", "fat"),
 ])
 def test_a_misspelt_key_or_choice_gets_the_closest_name(tmp_path, old, new, key, hint):

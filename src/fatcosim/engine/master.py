@@ -47,16 +47,19 @@ def make_controller(scenario: Scenario) -> SensedController:
     sampled at its communication step. ``controller.implementation = "fast"`` (the default)
     runs the laws that have a C kernel (FAT and B0, `fatcosim.control.fast.FAST_LAWS`) on it;
     ``"reference"`` runs the pure-Python laws; ``"fmu"`` steps the controller FMU exported
-    for the scenario (`fatcosim.export.fmu_controller`)."""
+    for the scenario (`fatcosim.export.fmu_controller`), ``"fmu3"`` its FMI 3.0 build and the
+    ``"-feedthrough"`` forms its direct-feedthrough variant."""
     r, c, h = scenario.references, scenario.controller, scenario.run.step
     sensor = ForceSensor(scenario.sensor, h)
     make = LAWS[c.law]
     if c.implementation == "fast" and c.law in FAST_LAWS:
         from ..native import fat_kernel  # the kernel is compiled and loaded here, not in control/
         make = functools.partial(FAST_LAWS[c.law], kernel=fat_kernel)
-    if c.implementation == "fmu":  # the exported controller FMU (docs/export.md)
+    if c.implementation.startswith("fmu"):  # the exported controller FMU (docs/export.md)
         from ..export.fmu_controller import FMUControllerLaw
-        law = FMUControllerLaw(scenario)
+        from ..scenario.config import fmu_variant
+        fmi, feedthrough = fmu_variant(c.implementation)
+        law = FMUControllerLaw(scenario, fmi=fmi, feedthrough=feedthrough)
     else:
         law = make(c, r.x_d, r.y_d, r.f_d, h, sensor.threshold)
     return SensedController(law, sensor, c.law)

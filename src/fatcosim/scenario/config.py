@@ -268,6 +268,29 @@ class SwitchedStiffnessConfig:
     eta: float = key("number", 0.2, gt=0.0, lt=1.0)
 
 
+#: ``controller.implementation``: the C kernel, the pure-Python laws, or the exported controller
+#: FMU (FMI 2.0 or 3.0, with or without direct feedthrough; `fmu_variant`).
+IMPLEMENTATIONS = ("fast", "reference", "fmu", "fmu3", "fmu-feedthrough", "fmu3-feedthrough")
+
+
+def fmu_variant(implementation: str) -> tuple[int, bool]:
+    """The FMI version and the feedthrough flag of an ``"fmu*"`` implementation.
+
+    Parameters
+    ----------
+    implementation : str
+        One of the ``"fmu"`` entries of `IMPLEMENTATIONS`.
+
+    Returns
+    -------
+    tuple of (int, bool)
+        ``(2, False)`` for ``"fmu"``, ``(3, True)`` for ``"fmu3-feedthrough"``, and so on.
+    """
+    if not implementation.startswith("fmu"):
+        raise ValueError(f"not a controller-FMU implementation: {implementation!r}")
+    return (3 if implementation.startswith("fmu3") else 2), implementation.endswith("-feedthrough")
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerConfig:
     """The ``[controller]`` table: the FAT adaptive impedance controller's gains.
@@ -304,7 +327,9 @@ class ControllerConfig:
     implementation : str
         ``"fast"`` (the C kernel, `fatcosim.control.fast`) or ``"reference"`` (the pure-Python
         `FATController`); the same numbers to rounding. ``"fmu"``: the controller FMU exported
-        for the scenario (`fatcosim.export.fmu_controller`), equal to ``"fast"`` to 1e-12 N.
+        for the scenario (`fatcosim.export.fmu_controller`), equal to ``"fast"`` to 1e-12 N;
+        ``"fmu3"`` its FMI 3.0 build, ``"fmu-feedthrough"`` / ``"fmu3-feedthrough"`` the
+        direct-feedthrough variant (docs/export.md).
     """
 
     variant: str = key("string", choices=("constant_stiffness", "varying_stiffness"))
@@ -328,7 +353,7 @@ class ControllerConfig:
     law: str = key("string", "fat", choices=LAW_NAMES)
     adaptive_pid: AdaptivePIDConfig = key("table", AdaptivePIDConfig())
     switched_stiffness: SwitchedStiffnessConfig = key("table", SwitchedStiffnessConfig())
-    implementation: str = key("string", "fast", choices=("fast", "reference", "fmu"))
+    implementation: str = key("string", "fast", choices=IMPLEMENTATIONS)
 
 
 @dataclass(frozen=True, kw_only=True)

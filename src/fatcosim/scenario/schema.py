@@ -359,8 +359,8 @@ def _implementation(t: _Table, law: str) -> str:
     """``controller.implementation``; ``"fmu"`` (the exported controller FMU, docs/export.md)
     carries the laws with a C kernel only."""
     impl = read_fields(t, ControllerConfig, ("implementation",))["implementation"]
-    if impl == "fmu" and law not in ("fat", "impedance"):
-        raise t.error("implementation", f"'fmu' runs the controller FMU, which carries the laws "
+    if impl.startswith("fmu") and law not in ("fat", "impedance"):
+        raise t.error("implementation", f"{impl!r} runs the controller FMU, which carries the laws "
                                         f"'fat' and 'impedance' only, not controller.law {law!r}")
     return impl
 
