@@ -4,10 +4,13 @@ run with ``fmpy.simulate_fmu`` and compared with ``fatcosim run`` under both cou
 
     python scripts/fmucontainer_trial.py [SCENARIO] [--parallel]
 
-The scenario must be one whose plant runs with the FMU's own parameters (4.1_ke40k: the
-container applies no parameter set). Prints max |f_e(container) - f_e(fatcosim)| per coupling.
-fmpy 0.3.32 writes an FMI 2.0 connector's type as "Real" in container.json, which the container
-binary refuses; the configuration is rewritten with "Float64" (the one change made here).
+The scenario's environment (``env_parameters``: the wall profiles) is handed to the plant as
+container parameters with the scenario's values as start values; the plant must be the built
+FingerPlant. Prints max |f_e(container) - f_e(fatcosim)| per coupling.
+fmpy 0.3.32 writes an FMI 2.0 connector's type as "Real" in container.json (fmpy's bug: it maps
+"Real" to "Float64" for the container's own variables but not for connections), which the
+container binary refuses ("unknown variant `Real`"); the configuration is rewritten with
+"Float64" (the one change made to fmpy's output here).
 """
 from __future__ import annotations
 
@@ -24,8 +27,11 @@ sys.path.insert(0, str(ROOT / "src"))
 
 
 def build_container(plant: Path, controller: Path, out: Path, step: float, stop: float,
-                    parallel: bool) -> Path:
-    """The container FMU ``out`` of ``plant`` and ``controller``, connected as the SSP is."""
+                    parallel: bool, plant_parameters: dict | None = None) -> Path:
+    """The container FMU ``out`` of ``plant`` and ``controller``, connected as the SSP is.
+
+    ``plant_parameters`` (name -> value) become container parameters mapped to the plant's
+    parameters of that name, with the value as start value (the container sets them)."""
     import fmpy.container_fmu.cli as ccli
     from fmpy import read_model_description
     from fmpy.container_fmu.config import Component, Configuration, Connection
@@ -54,6 +60,14 @@ def build_container(plant: Path, controller: Path, out: Path, step: float, stop:
                           causality="output", variability="continuous")
         md.modelVariables.append(v)
         mappings[v] = [(comp, var)]
+    for name, value in (plant_parameters or {}).items():
+        isint = vp[name].type == "Integer"
+        v = ModelVariable(name=name, valueReference=len(md.modelVariables),
+                          type="Int32" if isint else "Float64", causality="parameter",
+                          variability="tunable")
+        v.start = str(value)
+        md.modelVariables.append(v)
+        mappings[v] = [(p, vp[name])]
     conns = [Connection(p, [vp[n]], c, [vc[n]]) for n in ("q1", "q2", "dq1", "dq2", "f_e")]
     conns += [Connection(c, [vc[n]], p, [vp[n]]) for n in ("tau1", "tau2")]
     config = Configuration(parallelDoStep=parallel, modelDescription=md, components=[p, c],
@@ -68,8 +82,9 @@ def build_container(plant: Path, controller: Path, out: Path, step: float, stop:
         Path(filename).write_text(json.dumps(data, indent=1))
 
     ccli.write_configuration = write_fixed
-    try:
-        ccli.create_container_fmu(config, Path(tempfile.mkdtemp(prefix="container-")), out)
+    try:  # create_container_fmu empties and refills the folder it is given: a fresh one of ours
+        with tempfile.TemporaryDirectory(prefix="container-", dir=out.parent) as build:
+            ccli.create_container_fmu(config, Path(build), out)
     finally:
         ccli.write_configuration = write
     return out
@@ -85,13 +100,15 @@ def main() -> int:
     from fatcosim.engine.master import run_scenario
     from fatcosim.export.controller import build_controller_fmu
     from fatcosim.plant.build import ensure_fmu
+    from fatcosim.plant.environment import env_parameters
     from fatcosim.scenario.schema import load_scenario
 
     s = load_scenario(args.scenario)
     tmp = Path(tempfile.mkdtemp(prefix="fmucontainer-"))
     ctl = build_controller_fmu(s, tmp / "FatController.fmu")
     plant = ensure_fmu()
-    loop = build_container(plant, ctl, tmp / "Loop.fmu", s.run.step, s.run.stop_time, args.parallel)
+    loop = build_container(plant, ctl, tmp / "Loop.fmu", s.run.step, s.run.stop_time, args.parallel,
+                           env_parameters(s))
     r = simulate_fmu(str(loop), stop_time=s.run.stop_time, output_interval=s.run.step,
                      output=["f_e", "tau1"])
     for coupling in ("sequential", "jacobi"):
