@@ -44,7 +44,7 @@ def container_fmpy():
     try:
         import fmpy.container_fmu as cf
         import fmpy.container_fmu.cli  # noqa: F401  (create_container_fmu)
-    except ImportError as exc:  # fmpy < 0.3.2x (the lowest pyproject allows) has no container
+    except ImportError as exc:  # an fmpy without the container package (pyproject allows 0.3.20)
         pytest.skip(f"this fmpy has no fmpy.container_fmu ({exc})")
     if not (sys.platform.startswith("linux") and platform.machine() == "x86_64"):
         pytest.skip(f"the test runs the container's x86_64-linux binary, not on {sys.platform}")
