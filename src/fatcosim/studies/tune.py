@@ -90,12 +90,47 @@ def _default_fmu_ready(scen, stream) -> bool:
 # --------------------------------------------------------------------------- evaluation
 
 
+class _Sources:
+    """The tune's scenario files, each read and parsed once (issue 24: re-parsing the TOML cost
+    some 11.6 ms a candidate); `load` builds a scenario from the parsed data and ``--set``'s as
+    ``load_scenario(files[i], sets)`` does (the same resolved path, checks and errors)."""
+
+    def __init__(self, files) -> None:
+        self.files = list(files)
+        self._raw: dict[int, object] = {}
+        self.reads = 0  # how many files were read and parsed (tests: each at most once)
+
+    def __len__(self) -> int:
+        return len(self.files)
+
+    def load(self, i: int, sets):
+        """``load_scenario(files[i], sets)``, from the file's data parsed once."""
+        from ..data import resolve_scenario_path
+        from ..scenario.reading import read_toml
+        from ..scenario.schema import ScenarioError, scenario_from_dict
+        if i not in self._raw:
+            self.reads += 1
+            try:
+                path = resolve_scenario_path(self.files[i])
+                self._raw[i] = (path, read_toml(path))
+            except ScenarioError as exc:  # kept: every load of the file fails with it, as before
+                self._raw[i] = exc
+        raw = self._raw[i]
+        if isinstance(raw, ScenarioError):
+            raise raw
+        path, data = raw
+        return scenario_from_dict(data, path, sets)
+
+
 def _load(files, sets):
-    from ..scenario.schema import ScenarioError, load_scenario
+    """Every file (a list of paths or `_Sources`) with ``sets``: a Scenario, or the ScenarioError
+    that refused it."""
+    from ..scenario.schema import ScenarioError
+    src = files if isinstance(files, _Sources) else _Sources(files)
     out = []
-    for f in files:
+    for i in range(len(src)):
         try:
-            out.append(load_scenario(f, sets))
+            out.append(src.load(i, sets))
         except ScenarioError as exc:
             out.append(exc)
     return out
@@ -133,12 +168,13 @@ def _evaluate(engine, files, plan, horizons, base_sets, candidates, first_index,
     that batch is not told to CMA-ES (the checkpoint of the last whole batch stays)."""
     from ..engine.tasks import RunSpec
     from ..scenario.overlay import format_set
-    from ..scenario.schema import ScenarioError, load_scenario
+    from ..scenario.schema import ScenarioError
 
+    src = files if isinstance(files, _Sources) else _Sources(files)  # each file parsed once
     specs, members, columns, windows = [], [], {}, {}
     for j, values in enumerate(candidates):
         sets = list(base_sets) + [format_set(k, v) for k, v in values.items()]
-        loaded = _load(files, sets)
+        loaded = _load(src, sets)
         mem = {}
         for i, name, p in plan:
             s = loaded[i]
@@ -150,7 +186,7 @@ def _evaluate(engine, files, plan, horizons, base_sets, candidates, first_index,
                     extra.append(p.set_for(s))
                 if horizons[i] is not None:
                     extra.append(f"run.stop_time={horizons[i]!r}")
-                run = load_scenario(files[i], sets + extra) if extra else s
+                run = src.load(i, sets + extra) if extra else s
             except (ScenarioError, TuneError) as exc:
                 mem[name] = {"status": "failed", "reason": str(exc), "steps": 0, "planned_steps": 0}
                 continue
@@ -438,6 +474,7 @@ class _TuneStudy(Study):
         scen, x0_values, t_start, save_checkpoint = self.scen, self.x0_values, self.t_start, self._save_checkpoint
         obj, w, command = cfg["objective"], cfg["ey_weight"], self.o["command"]
         self.engine_info = dict(done.engine_info)
+        src = _Sources(files)  # each scenario file read and parsed once for the whole tune
         try:
             if state is None:
                 n_gen = max(1, cfg["budget"] // es.popsize)
@@ -447,7 +484,7 @@ class _TuneStudy(Study):
                       f"({es.popsize * n_gen * len(plan)} runs) -> {out}/", file=stream, flush=True)
                 print("  " + _horizon_line(scen, horizons), file=stream, flush=True)
                 # evaluation 0, the "before": every file as given (its own values of the keys)
-                members, _ = _evaluate(engine, files, plan, horizons, base_sets, [{}], 0, stop=stop)
+                members, _ = _evaluate(engine, src, plan, horizons, base_sets, [{}], 0, stop=stop)
                 history: list[dict] = []
                 h = _record(history, 0, 0, x0_values, members[0], obj, w)
                 print(f"[before] {obj} = {h['objective']:.4g} N ({h['status']})", file=stream, flush=True)
@@ -466,7 +503,7 @@ class _TuneStudy(Study):
                 X = es.ask()
                 cands = [{r.key: r.value(u) for r, u in zip(ranges, x)} for x in X]
                 first = len(history)
-                members, _ = _evaluate(engine, files, plan, horizons, base_sets, cands, first, stop=stop)
+                members, _ = _evaluate(engine, src, plan, horizons, base_sets, cands, first, stop=stop)
                 vals = [_record(history, first + j, g, c, m, obj, w, x)["objective"]
                         for j, (c, m, x) in enumerate(zip(cands, members, X))]
                 es.tell(X, vals)
@@ -482,13 +519,13 @@ class _TuneStudy(Study):
                                  for k, v in dict(es.stop()).items()}
             # the final runs: before and after with their samples, for tune.json and the figures
             best = _best(history)
-            members, cols = _evaluate(engine, files, plan, horizons, base_sets, [{}, best["values"]], 0, keep_samples=True,
+            members, cols = _evaluate(engine, src, plan, horizons, base_sets, [{}, best["values"]], 0, keep_samples=True,
                                       stop=stop)
             if any(h is not None for h in horizons):
                 verify = (members[1], horizons)  # the final "after" runs are the verification
             else:  # a tune without hold: the verification runs over the default horizon
                 vh = [hold_horizon(s.run, None) for s in scen]
-                vm, _ = _evaluate(engine, files, plan, vh, base_sets, [best["values"]], 0, stop=stop)
+                vm, _ = _evaluate(engine, src, plan, vh, base_sets, [best["values"]], 0, stop=stop)
                 verify = (vm[0], vh)
         except _Halt as exc:
             head = f"{stop.name}: stopped" if stop.signum is not None else f"error: {exc}"
