@@ -103,3 +103,44 @@ def test_run_without_plots_never_imports_matplotlib(tmp_path):
                              capture_output=True, text=True)
         assert out.returncode == 0, out.stderr[-2000:]
         assert out.stdout.strip().splitlines()[-1] == expected
+
+
+def _study_figure(which):
+    """The sweep's and the tune's figures on data with log axes (mathtext tick labels), failed
+    points at the top edge and a suptitle (before/after)."""
+    from fatcosim.studies.sweep import sweep_figure
+    from fatcosim.studies.tune import before_after_figure, convergence_figure
+    if which == "sweep":
+        rows = [{"scenario": name, "point": {"controller.k_f": float(x)},
+                 "status": "complete" if x < 250 else "failed",
+                 "max_abs_ef": float(0.05 * x ** 1.4) if x < 250 else None,
+                 "rms_ef": float(0.01 * x ** 0.9) if x < 250 else None}
+                for name in ("4.1_ke10k", "4.1_ke40k") for x in np.geomspace(5, 300, 6)]
+        return sweep_figure(rows, [["controller.k_f"]], ["4.1_ke10k", "4.1_ke40k"])
+    if which == "convergence":
+        hist = [{"evaluation": i, "objective": 1e6 if i % 7 == 3 else 0.02 + 2.0 / (1 + i)} for i in range(30)]
+        return convergence_figure(hist, "max_abs_ef")
+    t = np.linspace(0.0, 1.0, 501)
+    cols = {"time": t, "f_e": 10 * (1 - np.exp(-t / 0.05)), "f_d": np.full_like(t, 10.0)}
+    cols["e_f"] = cols["f_d"] - cols["f_e"]
+    return before_after_figure("4.1_ke10k", cols, cols, 0.5, {"max_abs_ef": 0.8}, {"max_abs_ef": 0.1})
+
+
+@pytest.mark.parametrize("which", ["sweep", "convergence", "before_after"])
+def test_study_figures_are_placed_with_every_text_inside_and_apart(which):
+    fig = _study_figure(which)
+    assert fig.get_layout_engine() is None  # place_axes, not the tight layout (one render less)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(r) for ax in fig.axes]
+    for b in boxes:
+        assert _inside(b, fig.bbox)
+    for upper, lower in zip(boxes, boxes[1:]):
+        assert upper.y0 >= lower.y1 - 1.0
+    if fig._suptitle is not None:
+        title = fig._suptitle.get_window_extent(r)
+        assert _inside(title, fig.bbox) and title.y0 >= boxes[0].y1 - 1.0
+    for ax in fig.axes:  # and the axes use the room
+        p = ax.get_position()
+        assert p.x0 < 0.2 and p.x1 > 0.8
+    assert fig.axes[0].get_position().y1 > 0.85 and fig.axes[-1].get_position().y0 < 0.15

@@ -212,12 +212,9 @@ def place_axes(fig: Figure, suptitle=None) -> None:
     left = right = 0.0
     for ax in axes:
         ax.get_ylim()  # settle autoscaling before the tick labels are formatted
-        lo, hi = sorted(ax.get_ylim())
-        locs = [v for v in ax.yaxis.get_majorticklocs() if lo - 1e-12 * abs(hi - lo) <= v <= hi + 1e-12 * abs(hi - lo)]
-        labels = ax.yaxis.get_major_formatter().format_ticks(locs) if locs else []
+        labels = _tick_labels(ax.yaxis, ax.get_ylim())
         prop = ax.yaxis.get_major_ticks()[0].label1.get_fontproperties() if labels else None
-        tick_w = max((renderer.get_text_width_height_descent(s, prop, ismath="TeX" if "$" in s else False)[0]
-                      for s in labels), default=0.0) / px
+        tick_w = max((_string_size(renderer, s, prop)[0] for s in labels), default=0.0) / px
         tick_len = (ax.yaxis.get_major_ticks()[0].get_tick_padding() if labels else 0.0) / 72.0
         label_h = _text_size(renderer, ax.yaxis.label)[1] / px
         left = max(left, gap + label_h + ax.yaxis.labelpad / 72.0 + tick_w + tick_len + gap)
@@ -231,9 +228,13 @@ def place_axes(fig: Figure, suptitle=None) -> None:
     # the suptitle hangs from y = 0.98 (matplotlib's default, va="top")
     top = gap + (0.02 * H + _text_size(renderer, suptitle)[1] / px if suptitle is not None else 0.0)
     top += _title_height(renderer, axes[0], px)
+    if top <= gap:  # nothing above the axes: room for the top y tick label's upper half
+        top = gap + 0.5 * _LINE * axes[0].yaxis.get_major_ticks()[0].label1.get_fontsize() / 72.0
     bottom_ax = axes[-1]
-    xt_h = max(_text_size(renderer, bottom_ax.xaxis.get_major_ticks()[0].label1)[1] / px,
-               bottom_ax.xaxis.get_major_ticks()[0].label1.get_fontsize() / 72.0)
+    x_label1 = bottom_ax.xaxis.get_major_ticks()[0].label1
+    x_labels = _tick_labels(bottom_ax.xaxis, bottom_ax.get_xlim())
+    xt_h = max([_text_size(renderer, x_label1)[1] / px, x_label1.get_fontsize() / 72.0]
+               + [_string_size(renderer, s, x_label1.get_fontproperties())[1] / px for s in x_labels])
     bottom = (gap + _text_size(renderer, bottom_ax.xaxis.label)[1] / px + bottom_ax.xaxis.labelpad / 72.0
               + xt_h + bottom_ax.xaxis.get_major_ticks()[0].get_tick_padding() / 72.0 + gap)
     between = max([_title_height(renderer, ax, px) for ax in axes[1:]] + [0.0]) + 2 * gap
@@ -242,6 +243,26 @@ def place_axes(fig: Figure, suptitle=None) -> None:
     ax_h = (plot_h - (n - 1) * between) / n
     fig.subplots_adjust(left=left / W, right=1.0 - right / W, top=1.0 - top / H, bottom=bottom / H,
                         hspace=between / ax_h if n > 1 else 0.0)
+
+
+def _tick_labels(axis, lim) -> list[str]:
+    """The strings of an axis' major and minor tick labels inside ``lim`` (a log axis labels some
+    minor ticks: ``2x10^-1``), as its formatters will format them."""
+    lo, hi = sorted(lim)
+    tol = 1e-12 * abs(hi - lo)
+    out = []
+    for locs, fmt in ((axis.get_majorticklocs(), axis.get_major_formatter()),
+                      (axis.get_minorticklocs(), axis.get_minor_formatter())):
+        locs = [v for v in locs if lo - tol <= v <= hi + tol]
+        if locs:
+            out += [s for s in fmt.format_ticks(locs) if s]
+    return out
+
+
+def _string_size(renderer, s: str, prop) -> tuple[float, float]:
+    """(width, height) [px] of a tick label's string, mathtext (``$10^{-2}$``) included."""
+    w, h, _ = renderer.get_text_width_height_descent(s, prop, ismath=s.count("$") >= 2)
+    return w, h
 
 
 def _title_height(renderer, ax, px: float) -> float:

@@ -229,11 +229,13 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
     from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
+    from .plots import place_axes
+
     label = {"max_abs_ef": "max |e_f| [N]", "rms_ef": "RMS e_f [N]"}
     ok = [r for r in rows if r["status"] == "complete" and _numeric(r.get(metric)) is not None]
     if len(axes) == 1 and all(_numeric(r["point"][axes[0][0]]) is not None for r in rows):
         key = axes[0][0]
-        fig = Figure(figsize=(8, 6.5), layout="tight")
+        fig = Figure(figsize=(8, 6.5))  # margins computed by plots.place_axes below (one render)
         FigureCanvasAgg(fig)
         panels = fig.subplots(2, 1, sharex=True)
         xs = [float(r["point"][key]) for r in rows]
@@ -258,6 +260,7 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
                 ax.set_xscale("log")
         panels[0].legend(fontsize="small", loc="best")
         panels[-1].set_xlabel(" = ".join(axes[0]) if len(axes[0]) == 1 else f"{key} (with {', '.join(axes[0][1:])})")
+        place_axes(fig)
         return fig
     if len(axes) == 2 and not sampled and all(_numeric(r["point"][a[0]]) is not None for r in rows for a in axes):
         kx, ky = axes[0][0], axes[1][0]

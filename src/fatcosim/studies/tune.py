@@ -237,7 +237,9 @@ def convergence_figure(history: list[dict], objective: str):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 4.5), layout="tight")
+    from .plots import place_axes
+
+    fig = Figure(figsize=(8, 4.5))  # margins: plots.place_axes (one render)
     FigureCanvasAgg(fig)
     ax = fig.subplots()
     ev = np.array([h["evaluation"] for h in history])
@@ -255,6 +257,7 @@ def convergence_figure(history: list[dict], objective: str):
     ax.set_ylabel(objective.replace("_", " ") + " [N]")
     ax.grid(True, which="both", alpha=0.4)
     ax.legend(fontsize="small")
+    place_axes(fig)
     return fig
 
 
@@ -263,7 +266,9 @@ def before_after_figure(name: str, before: dict, after: dict, t_eval: float, mb:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 6.5), layout="tight")
+    from .plots import place_axes
+
+    fig = Figure(figsize=(8, 6.5))  # margins: plots.place_axes (one render)
     FigureCanvasAgg(fig)
     ax_f, ax_e = fig.subplots(2, 1, sharex=True)
 
@@ -290,7 +295,7 @@ def before_after_figure(name: str, before: dict, after: dict, t_eval: float, mb:
     for ax in (ax_f, ax_e):
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize="small", loc="best")
-    fig.suptitle(f"{name}: before and after tuning")
+    place_axes(fig, fig.suptitle(f"{name}: before and after tuning"))
     return fig
 
 
