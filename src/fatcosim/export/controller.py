@@ -212,6 +212,25 @@ def guid(scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
     return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
 
 
+def _common_elements(scenario: Scenario, units, rows) -> str:
+    """What the FMI 2.0 and 3.0 model descriptions share between the interface element and
+    ModelStructure: the units, the log categories, the default experiment, the variables."""
+    unit_defs = "\n".join(f"    <Unit name={su.quoteattr(u)}/>" for u in units)
+    r = scenario.run
+    return f"""  <UnitDefinitions>
+{unit_defs}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents"/>
+    <Category name="logStatusError"/>
+    <Category name="logAll"/>
+  </LogCategories>
+  <DefaultExperiment startTime="{r.start_time!r}" stopTime="{r.stop_time!r}" stepSize="{r.step!r}"/>
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>"""
+
+
 def model_description(scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
     """``modelDescription.xml`` of the controller FMU with ``scenario``'s start values: FMI
     ``fmi`` (2 or 3); with ``feedthrough``, every output depends on every input (ModelStructure
@@ -251,7 +270,6 @@ def model_description(scenario: Scenario, fmi: int = 2, feedthrough: bool = Fals
         var(name, 1000 + k, "parameter", "fixed", f"<Integer start=\"{ints[name]}\"/>",
             _DESCRIPTIONS.get(name, ""), initial="exact")
     units = sorted({u for _, u, _ in INPUTS + OUTPUTS} | set(_UNITS.values()))
-    unit_defs = "\n".join(f"    <Unit name={q(u)}/>" for u in units)
     deps = " ".join(str(i) for i in inputs) if feedthrough else ""
     out_unknowns = "\n".join(f'      <Unknown index="{i}" dependencies="{deps}"/>' for i in outputs)
     init_unknowns = "\n".join(
@@ -274,18 +292,7 @@ def model_description(scenario: Scenario, fmi: int = 2, feedthrough: bool = Fals
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
     canNotUseMemoryManagementFunctions="false"/>
-  <UnitDefinitions>
-{unit_defs}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logEvents"/>
-    <Category name="logStatusError"/>
-    <Category name="logAll"/>
-  </LogCategories>
-  <DefaultExperiment startTime="{scenario.run.start_time!r}" stopTime="{scenario.run.stop_time!r}" stepSize="{scenario.run.step!r}"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
+{_common_elements(scenario, units, rows)}
   <ModelStructure>
     <Outputs>
 {out_unknowns}
@@ -335,7 +342,6 @@ def _model_description3(scenario: Scenario, feedthrough: bool) -> str:
         var("Int32", name, 1000 + k, "parameter", "fixed", f' start="{ints[name]}"',
             _DESCRIPTIONS.get(name, ""), initial="exact")
     units = sorted({u for _, u, _ in INPUTS + OUTPUTS} | set(_UNITS.values()) | {"s"})
-    unit_defs = "\n".join(f"    <Unit name={q(u)}/>" for u in units)
     deps = f' dependencies="{" ".join(map(str, in_vrs))}"' if feedthrough else ' dependencies=""'
     structure = "\n".join(f'    <Output valueReference="{v}"{deps}/>' for v in out_vrs)
     structure += "\n" + "\n".join(
@@ -359,18 +365,7 @@ def _model_description3(scenario: Scenario, feedthrough: bool) -> str:
     providesIntermediateUpdate="false"
     canReturnEarlyAfterIntermediateUpdate="false"
     fixedInternalStepSize="{scenario.run.step!r}"/>
-  <UnitDefinitions>
-{unit_defs}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logEvents"/>
-    <Category name="logStatusError"/>
-    <Category name="logAll"/>
-  </LogCategories>
-  <DefaultExperiment startTime="{scenario.run.start_time!r}" stopTime="{scenario.run.stop_time!r}" stepSize="{scenario.run.step!r}"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
+{_common_elements(scenario, units, rows)}
   <ModelStructure>
 {structure}
   </ModelStructure>
