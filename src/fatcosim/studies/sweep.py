@@ -258,7 +258,8 @@ def sweep_figure(rows: list[dict], axes: list[list[str]], scenarios: list[str], 
             ax.grid(True, which="both", alpha=0.4)
             if logx:
                 ax.set_xscale("log")
-        panels[0].legend(fontsize="small", loc="best")
+        if panels[0].get_legend_handles_labels()[0]:  # no point of any scenario came back: no legend
+            panels[0].legend(fontsize="small", loc="best")
         panels[-1].set_xlabel(" = ".join(axes[0]) if len(axes[0]) == 1 else f"{key} (with {', '.join(axes[0][1:])})")
         place_axes(fig)
         return fig
