@@ -389,3 +389,23 @@ def test_baselines_delay_figure_has_no_empty_panel():
     both = aggregate([row("delay", "sensor.delay_samples=1", 0.9), row("filter", "sensor.cutoff_hz=300.0", 0.2)])
     assert [ax.get_xlabel() for ax in delay_fig(both).axes] == [
         "sensor delay [samples of 1 ms]", "first-order filter cutoff [Hz]"]
+
+
+@pytest.mark.parametrize("coupling, status, title", [
+    ("sequential", "complete", "4.1_ke40k"),
+    ("jacobi", "complete", "4.1_ke40k, Jacobi coupling"),
+    ("jacobi", "diverged", "4.1_ke40k, Jacobi coupling (diverged: |f_e| > 1e4 N)"),
+])
+def test_run_figures_say_the_coupling_they_hold_for(monkeypatch, tmp_path, coupling, status, title):
+    """A run folder's figures name a non-default coupling (the controller one sample late) in
+    their title, so a Jacobi figure is not read as the sequential loop's."""
+    from fatcosim.scenario.schema import load_scenario
+    from pathlib import Path
+
+    scen = load_scenario(Path(__file__).resolve().parents[1] / "scenarios/paper/4.1_ke40k.toml",
+                         [f"run.coupling={coupling}"])
+    seen = []
+    monkeypatch.setattr(plots, "force_figure", lambda cols, **kw: seen.append(kw["title"]))
+    monkeypatch.setattr(plots, "position_figure", lambda cols, **kw: seen.append(kw["title"]))
+    plots.run_figures(tmp_path, scen, {"status": status, "reason": "|f_e| > 1e4 N"}, {})
+    assert seen == [title, title]

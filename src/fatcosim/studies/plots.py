@@ -675,9 +675,12 @@ def weights_figure(
 
 def run_figures(folder: str | Path, scenario, metrics: Mapping, columns: Mapping) -> None:
     """A run folder's force.png and position.png (the renderer `fatcosim.engine.results.finish_run`
-    is given): the title names the scenario, and its status and reason when it did not complete."""
+    is given): the title names the scenario, the coupling when it is not fatcosim's sequential
+    loop (``run.coupling = "jacobi"``: the controller one sample late, docs/export.md), and the
+    status and reason when the run did not complete."""
     folder = Path(folder)
     status = metrics.get("status") or ("complete" if metrics.get("stable") else "stopped")
-    title = scenario.name + ("" if status == "complete" else f" ({status}: {metrics.get('reason')})")
+    title = scenario.name + (", Jacobi coupling" if scenario.run.coupling == "jacobi" else "")
+    title += "" if status == "complete" else f" ({status}: {metrics.get('reason')})"
     force_figure(columns, title=title, t_eval=scenario.run.t_eval, metrics=metrics, path=folder / "force.png")
     position_figure(columns, title=title, x_e_guess=scenario.controller.x_e_guess, path=folder / "position.png")
