@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fatcosim.engine.master import make_controller, run_scenario
+from fatcosim.engine.master import run_scenario
 from fatcosim.export.controller import build_controller_fmu
 from fatcosim.plant.environment import env_parameters
 from fatcosim.scenario.schema import load_scenario
+from jacobi_loop import fmpy_jacobi
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper"
-OUTS = ("q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e")
 
 
 def _trial():
@@ -67,39 +67,6 @@ def _container_f_e(s, plant_fmu, tmp_path) -> np.ndarray:
     return np.asarray(r["f_e"])
 
 
-def _fmpy_jacobi(s, step_size) -> np.ndarray:
-    """f_e of a Jacobi loop over fmpy (the plant) and the built-in kernel: the plant stepped from
-    t_n = n h with the step ``step_size(n)``, the controller at t_n from y(t_(n-1))."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(s.plant.fmu)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(s.plant.fmu),
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
-    f.instantiate()
-    N, h = s.run.n_steps, s.run.step
-    f.setupExperiment(startTime=0.0, stopTime=N * h)
-    f.enterInitializationMode()
-    for name, value in env_parameters(s).items():
-        (f.setInteger if isinstance(value, int) else f.setReal)([vr[name]], [value])
-    f.exitInitializationMode()
-    ctl = make_controller(s)
-    out = [vr[n] for n in OUTS]
-    y = f.getReal(out)
-    prev, f_e = list(y), [y[8]]
-    for n in range(N):
-        tau = ctl.step(n * h, prev)
-        prev = list(y)
-        f.setReal([vr["tau1"], vr["tau2"]], list(tau))
-        f.doStep(n * h, step_size(n))
-        y = f.getReal(out)
-        f_e.append(y[8])
-    f.terminate()
-    f.freeInstance()
-    return np.array(f_e)
-
-
 def test_container_equals_fatcosim_jacobi_on_4_1_ke10k(container_fmpy, plant_fmu, tmp_path):
     """With parallelDoStep = false the container is a Jacobi master: f_e at every 1 ms sample of
     Sec. 4.1 (k_e = 10 kN/m, its Jacobi loop benign) equals ``run.coupling = "jacobi"`` (measured
@@ -124,10 +91,10 @@ def test_container_on_4_1_ke40k_steps_the_plant_with_h(container_fmpy, plant_fmu
     s = _scenario("4.1_ke40k", plant_fmu)
     f_e = _container_f_e(s, plant_fmu, tmp_path)
     h = s.run.step
-    np.testing.assert_array_equal(f_e, _fmpy_jacobi(s, lambda n: h))
+    np.testing.assert_array_equal(f_e, fmpy_jacobi(s, lambda n: (n * h, h)))
     ref = np.asarray(run_scenario(_scenario("4.1_ke40k", plant_fmu, "run.coupling=jacobi"))
                      .columns["f_e"])
-    np.testing.assert_allclose(_fmpy_jacobi(s, lambda n: (n + 1) * h - n * h), ref,
+    np.testing.assert_allclose(fmpy_jacobi(s, lambda n: (n * h, (n + 1) * h - n * h)), ref,
                                rtol=0, atol=1e-12)
     gap = np.max(np.abs(f_e - ref))
     assert 1e-9 < gap < 1.0  # measured 0.096 N: rounding grown by the loop, not another loop

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from fatcosim.cli import main
-from fatcosim.engine.master import make_controller, resolve_fmu, run_scenario
+from fatcosim.engine.master import run_scenario
 from fatcosim.export import ExportError
 from fatcosim.export.controller import INTEGERS, REALS, start_values
 from fatcosim.export.ssp import CONNECTIONS, plant_parameters, write_ssp
 from fatcosim.plant.environment import env_parameters
 from fatcosim.scenario.schema import PlantVariable, load_scenario
+from jacobi_loop import fmpy_jacobi
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper"
@@ -140,40 +141,6 @@ def test_ecos_equals_fatcosim_jacobi(plant_fmu, tmp_path):
     np.testing.assert_allclose(f_e, ref.columns["f_e"], rtol=0, atol=1e-9)
 
 
-def _fmpy_jacobi(s, times) -> np.ndarray:
-    """f_e of a Jacobi loop over fmpy (the plant) and the built-in kernel, the plant stepped from
-    ``times(n) = (t_n, h_n)``."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    path = str(resolve_fmu(s))
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
-    f.instantiate()
-    N, h = s.run.n_steps, s.run.step
-    f.setupExperiment(startTime=0.0, stopTime=N * h)
-    f.enterInitializationMode()
-    for name, value in env_parameters(s).items():
-        (f.setInteger if isinstance(value, int) else f.setReal)([vr[name]], [value])
-    f.exitInitializationMode()
-    ctl = make_controller(s)
-    out = [vr[n] for n in ("q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e")]
-    y = f.getReal(out)
-    prev, f_e = list(y), [y[8]]
-    for n in range(N):
-        tau = ctl.step(n * h, prev)
-        prev = list(y)
-        f.setReal([vr["tau1"], vr["tau2"]], list(tau))
-        f.doStep(*times(n))
-        y = f.getReal(out)
-        f_e.append(y[8])
-    f.terminate()
-    f.freeInstance()
-    return np.array(f_e)
-
-
 def test_libcosim_on_4_1_ke40k_is_a_jacobi_loop_on_a_nanosecond_grid(plant_fmu, tmp_path):
     """On 4.1 with k_e = 40 kN/m libcosim and fatcosim's Jacobi run differ by up to some 0.03 N:
     the experiment that changes one thing, the plant's communication times, removes it. A Jacobi
@@ -184,7 +151,7 @@ def test_libcosim_on_4_1_ke40k_is_a_jacobi_loop_on_a_nanosecond_grid(plant_fmu, 
     s = _scenario("4.1_ke40k", plant_fmu)
     t, f_e = _libcosim_f_e(write_ssp(s, tmp_path / "case.ssp"), s.run.n_steps)
     hn = round(s.run.step * 1e9)
-    ns_grid = _fmpy_jacobi(s, lambda n: ((n * hn) / 1e9, ((n + 1) * hn) / 1e9 - (n * hn) / 1e9))
+    ns_grid = fmpy_jacobi(s, lambda n: ((n * hn) / 1e9, ((n + 1) * hn) / 1e9 - (n * hn) / 1e9))
     np.testing.assert_array_equal(f_e, ns_grid)
     ref = run_scenario(_scenario("4.1_ke40k", plant_fmu, "run.coupling=jacobi"))
     gap = np.max(np.abs(f_e - ref.columns["f_e"]))
