@@ -214,9 +214,9 @@ class _Table:
         if not isinstance(v, str):
             raise self.error(name, f"expected a string, {_got(v)}")
         if choices is not None and v not in choices:
-            hint = _did_you_mean(v, choices).rstrip("?")
+            hint = _did_you_mean(v, choices)
             raise self.error(name, f"must be one of {', '.join(map(repr, choices))}, got {v!r}"
-                                   + (f";{hint}?" if hint else ""))
+                                   + (f";{hint}" if hint else ""))
         return v
 
     def pair(self, name: str, default: Any = _MISSING, **bounds: float) -> tuple[float, float]:
