@@ -20,6 +20,7 @@ scanned wall from a file) run in full.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import ctypes.util
 import functools
 import shutil
@@ -230,16 +231,35 @@ def test_unknown_profile_kinds_are_evaluated_in_python():
         assert np.array_equal(got[k], by_kernel[k]), k
 
 
-def test_patched_profile_code_reaches_the_run(monkeypatch):
-    """An experiment that replaces a profile's arithmetic (tests/test_reproduction.py does) is
-    evaluated in Python, so the fast controller sees it as the reference does."""
+class _FlatTable(Profile):
+    """A Profile whose table is replaced by its own arithmetic (a constant 1): another class,
+    so the kernel does not evaluate it itself."""
+
+    def _segment(self, t):
+        return 1.0, 0.0, 0.0
+
+
+def _as(cls, p):
+    """Profile ``p`` as an instance of ``cls`` with the same fields."""
+    return cls(**{f.name: getattr(p, f.name) for f in dataclasses.fields(p) if f.init})
+
+
+def test_profile_subclass_arithmetic_reaches_the_run():
+    """An experiment that gives a profile its own arithmetic (a subclass, as
+    tests/test_reproduction.py does) is evaluated in Python, so the fast controller sees it as
+    the reference does."""
     s = load_scenario(PAPER[0])
+    r = s.references
     assert [k for k, _ in _make(FastFATController, s)._given] == []
-    monkeypatch.setattr(Profile, "_segment", lambda self, t: (1.0, 0.0, 0.0))
-    ctl = _make(FastFATController, s)
+    ctl = FastFATController(s.controller, r.x_d, _as(_FlatTable, r.y_d), _as(_FlatTable, r.f_d),
+                            s.run.step, kernel=native.fat_kernel)
     assert [k for k, _ in ctl._given] == [3, 6]  # y_d and f_d are Profiles, x_d is a Quintic
-    ctl.step(0.1, [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 5.0])
-    assert ctl.f_d == 1.0 and ctl.y_d == s.references.y_d.eval(0.1)[0]
+    ref = FATController(s.controller, r.x_d, _as(_FlatTable, r.y_d), _as(_FlatTable, r.f_d),
+                        s.run.step)
+    m = [0.5, -1.4, 0.0, 0.0, 0.039, 0.027, 0.0, 0.0, 5.0]
+    assert ctl.step(0.1, m) == ref.step(0.1, m)  # the same arithmetic, to the bit
+    assert ctl.f_d == 1.0 and ctl.y_d == _as(_FlatTable, r.y_d).eval(0.1)[0]
+    assert ctl.y_d != r.y_d.eval(0.1)[0]  # the table's own value is not what was used
 
 
 def _f_d_profiles():

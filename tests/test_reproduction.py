@@ -12,6 +12,7 @@
    away from §7.
 """
 import bisect
+import dataclasses
 import decimal
 import math
 from pathlib import Path
@@ -166,23 +167,41 @@ def _left_segment(self, t):
     return v0 + slope * (t - t0), slope, 0.0
 
 
+class _LeftSlope(profiles.Profile):
+    """A Profile with the left-hand slope at its breakpoints (another class: the fast
+    controller evaluates it in Python, by its own eval)."""
+
+    _segment = _left_segment
+
+
+def _left_slopes(s):
+    """Scenario ``s`` with every reference that is a Profile (y_d, f_d; x_d is a Quintic) taking
+    the left-hand slope."""
+    def left(p):
+        if type(p) is not profiles.Profile:
+            return p
+        return _LeftSlope(**{f.name: getattr(p, f.name) for f in dataclasses.fields(p) if f.init})
+    r = s.references
+    refs = dataclasses.replace(r, x_d=left(r.x_d), y_d=left(r.y_d), f_d=left(r.f_d))
+    assert refs.f_d.value(0.08) == r.f_d.value(0.08)  # the same values: only slopes differ
+    return dataclasses.replace(s, references=refs)
+
+
 @pytest.mark.parametrize("name", ["4.1_ke10k", "4.2.2_case2_f65", "4.2.4_case4", "4.3_robust3_nb3"])
-def test_kink_slope_is_a_sensitivity_not_the_cause(name, plant_fmu, runs, monkeypatch):
+def test_kink_slope_is_a_sensitivity_not_the_cause(name, plant_fmu, runs):
     """The f_d tables have kinks exactly on control samples (0.08, 0.13 s, ...); the slope fd_dot
     takes there enters Omega5 = -(b_d fd_dot + k_d f_d)/k'_e for one sample. Ours (and §7's) is the
     right-hand slope. The left-hand one moves these maxima by 3e-3 to 7e-2 N, away from §7."""
     s = load_scenario(PAPER / f"{name}.toml")
     right = runs(name)
-    monkeypatch.setattr(profiles.Profile, "_segment", _left_segment)
-    left = run_scenario(s, fmu=plant_fmu).metrics
+    left = run_scenario(_left_slopes(s), fmu=plant_fmu).metrics
     tol = quoted_tol(s.expected_max_abs_ef)
     assert abs(right["max_abs_ef"] - s.expected_max_abs_ef) <= tol
     assert abs(left["max_abs_ef"] - s.expected_max_abs_ef) > 3e-3 > 10 * tol
 
 
-def test_cases_without_kinks_in_the_window_do_not_care(runs, plant_fmu, monkeypatch):
+def test_cases_without_kinks_in_the_window_do_not_care(runs, plant_fmu):
     """4.1_ke40k's maximum (at 0.40 s, far from any kink) is the same under both conventions."""
     right = runs("4.1_ke40k")
-    monkeypatch.setattr(profiles.Profile, "_segment", _left_segment)
-    left = run_scenario(load_scenario(PAPER / "4.1_ke40k.toml"), fmu=plant_fmu).metrics
+    left = run_scenario(_left_slopes(load_scenario(PAPER / "4.1_ke40k.toml")), fmu=plant_fmu).metrics
     assert left["max_abs_ef"] == pytest.approx(right["max_abs_ef"], abs=1e-4)

@@ -110,26 +110,15 @@ def bind_kernel(lib):
     return step
 
 
-#: The methods whose arithmetic the kernel repeats, per profile class.
-_PROFILE_METHODS = {"Profile": ("eval", "_segment"), "Quintic": ("eval",)}
-
-
-def _own_method(cls, name: str) -> bool:
-    """True if ``cls.name`` is the function defined in the class's own module, not a replacement
-    (an experiment that patches a profile's arithmetic must reach the run through Python)."""
-    f = getattr(cls, name, None)
-    return (getattr(f, "__module__", None) == cls.__module__
-            and getattr(f, "__qualname__", None) == f"{cls.__name__}.{name}")
-
-
 def _native_kind(p) -> int:
-    """How the kernel evaluates profile ``p``: itself for today's Profile and Quintic, else given."""
+    """How the kernel evaluates profile ``p``: itself for today's Profile and Quintic (those very
+    classes of `fatcosim.scenario.profiles` with today's fields), else given (a profile of
+    another class, e.g. a subclass with its own arithmetic, is evaluated by its ``eval``)."""
     cls = type(p)
     name = cls.__name__
     if (name in _PROFILE_FIELDS and cls.__module__.endswith("scenario.profiles")
             and dataclasses.is_dataclass(p)
-            and {f.name for f in dataclasses.fields(p)} == _PROFILE_FIELDS[name]
-            and all(_own_method(cls, m) for m in _PROFILE_METHODS[name])):
+            and {f.name for f in dataclasses.fields(p)} == _PROFILE_FIELDS[name]):
         return _TABLE if name == "Profile" else _QUINTIC
     return _GIVEN
 
