@@ -136,7 +136,7 @@ def test_only_fmi3_symbols_are_exported(fat3, tmp_path):
                          check=True).stdout
     symbols = {line.split()[-1] for line in out.splitlines() if line.split()[1:2] == ["T"]}
     assert symbols and all(s.startswith("fmi3") for s in symbols), symbols
-    assert not {"fat_step", "fmu_core_new", "fc_do_step"} & symbols
+    assert not {"fat_step", "fmu_core_new", "fmu_do_step"} & symbols
 
 
 @pytest.mark.parametrize("coupling", ["sequential", "jacobi"])
@@ -324,3 +324,7 @@ def test_one_framework_for_both_fmus(fat3, fat_fmu_2):
     for glue in ("fmi2_glue.c", "fmi3_glue.c"):
         text = (src / "FatController" / glue).read_text()
         assert "Illegal call sequence" not in text and "memcpy" not in text
+        # nor the entry points every glue defines alike (plant_src/common/fmu_entries.h)
+        assert "FMUstate(" not in text and "FMUState(" not in text and "Terminate(" not in text
+    for h in ("fmi3_entries.h", "fmi3_unprovided.h", "fmu_entries.h", "fmu_model.h"):
+        assert zipfile.ZipFile(fat3).read(f"sources/{h}") == (src / "common" / h).read_bytes()

@@ -35,7 +35,7 @@ def test_fmu_contents(plant_fmu):
         "binaries/linux64/FingerPlant.so",
         "sources/model.c", "sources/fmu_common.c", "sources/fmi2_glue.c", "sources/config.h",
         "sources/model.h", "sources/fmu_common.h", "sources/buildDescription.xml",
-        "sources/fmu_core.c", "sources/fmu_core.h",
+        "sources/fmu_core.c", "sources/fmu_core.h", "sources/fmu_model.h", "sources/fmu_entries.h",
         "documentation/FingerPlant_in.csv", "documentation/FingerPlant_ref.csv",
         "documentation/FingerPlant_ref.opt", "documentation/ReadMe.md",
         "documentation/index.html", "licenses/license.txt",

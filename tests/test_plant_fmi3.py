@@ -135,8 +135,14 @@ def test_fmi3_sources_are_the_fmi2_model(plant3_fmu):
     assert "fmi2" not in text.replace("fmi2_glue.c", "")
     # the shared framework is FMI-version-free: no fmi2*/fmi3* type, function or header
     for path in (MODEL_DIR / "fmu_common.c", MODEL_DIR / "fmu_common.h",
-                 MODEL_DIR.parent / "common" / "fmu_core.c", MODEL_DIR.parent / "common" / "fmu_core.h"):
+                 MODEL_DIR.parent / "common" / "fmu_core.c", MODEL_DIR.parent / "common" / "fmu_core.h",
+                 MODEL_DIR.parent / "common" / "fmu_model.h"):
         assert not re.search(r"\bfmi[23][A-Z]|#include \"fmi", path.read_text())
+    # the entry points both FMUs define alike are the shared header's, carried in the sources
+    assert "fmi3DoStep(" not in text and "fmi3GetFMUState" not in text
+    with zipfile.ZipFile(plant3_fmu) as z:
+        for h in ("fmi3_entries.h", "fmi3_unprovided.h", "fmu_entries.h", "fmu_model.h"):
+            assert z.read(f"sources/{h}") == (MODEL_DIR.parent / "common" / h).read_bytes()
 
 
 def test_fmi3_and_fmi2_open_loop_bit_identical(plant3_fmu, plant_fmu):

@@ -88,8 +88,8 @@ static const FmuStateModel saved_model = {SAVED_LAYOUT, PAYLOAD_BYTES, saved_siz
 
 /* ---------------------------------------------------------------- lifecycle */
 
-FcInstance *fc_instantiate(size_t size, const char *name, int logging_on,
-                           const FmuVersion *version, FmuAllocate allocate, FmuRelease release) {
+FcInstance *fmu_instantiate(size_t size, const char *name, int logging_on,
+                            const FmuVersion *version, FmuAllocate allocate, FmuRelease release) {
     FcInstance *inst = (FcInstance *)(void *)fmu_core_new(size, name, logging_on, version,
                                                           &saved_model, allocate, release);
     if (!inst) return NULL;
@@ -97,9 +97,9 @@ FcInstance *fc_instantiate(size_t size, const char *name, int logging_on,
     return inst;
 }
 
-void fc_free_instance(FcInstance *inst) { fmu_core_free(FMU_CORE(inst)); }
+void fmu_free_instance(FcInstance *inst) { fmu_core_free(FMU_CORE(inst)); }
 
-int fc_set_start_time(FcInstance *inst, const char *fname, double start, int stop_defined,
+int fmu_set_start_time(FcInstance *inst, const char *fname, double start, int stop_defined,
                       double stop) {
     if (fmu_check_finite(FMU_CORE(inst), fname, start, "startTime")) return 1;
     if (stop_defined && !(stop >= start)) {
@@ -126,12 +126,12 @@ static int sample_on_scratch(FcInstance *inst, const char *fname) {
     inst->scratch = inst->m;
     fc_bind(&inst->scratch);
     if (!inst->scratch.ready && setup(inst, fname, &inst->scratch)) return 1;
-    fc_sample(&inst->scratch, fc_time(inst));
+    fc_sample(&inst->scratch, fmu_time(inst));
     inst->fresh = 1;
     return 0;
 }
 
-int fc_exit_initialization_mode(FcInstance *inst, const char *fname) {
+int fmu_exit_initialization_mode(FcInstance *inst, const char *fname) {
     if (setup(inst, fname, &inst->m)) return 1;
     inst->m.k = 0;
     inst->fresh = 0;
@@ -144,13 +144,13 @@ int fc_exit_initialization_mode(FcInstance *inst, const char *fname) {
     return 0;
 }
 
-void fc_reset(FcInstance *inst) {
+void fmu_reset(FcInstance *inst) {
     fc_defaults(&inst->m);
     inst->fresh = 0;
     inst->core.state = Instantiated;
 }
 
-double fc_time(const FcInstance *inst) {
+double fmu_time(const FcInstance *inst) {
     return inst->m.t_start + (double)inst->m.k * inst->m.r[R_H];
 }
 
@@ -194,7 +194,7 @@ int fc_get_float64(FcInstance *inst, const char *fname, const unsigned vr[], siz
     }
     for (i = 0; i < n; i++) {
         unsigned r = vr[i];
-        value[i] = r == FC_VR_TIME ? fc_time(inst)
+        value[i] = r == FC_VR_TIME ? fmu_time(inst)
                    : is_input(r) ? d->in[r - FC_VR_INPUT]
                    : is_output(r) ? d->out[r - FC_VR_OUTPUT]
                                   : d->r[r - FC_VR_REAL];
@@ -283,7 +283,7 @@ int fc_no_variable(FcInstance *inst, const char *fname, const unsigned vr[], siz
 
 /* ---------------------------------------------------------------- stepping */
 
-int fc_do_step(FcInstance *inst, const char *fname, double t, double step) {
+int fmu_do_step(FcInstance *inst, const char *fname, double t, double step) {
     ModelData *d = &inst->m;
     const double h = d->r[R_H];
     double t_now;
@@ -294,7 +294,7 @@ int fc_do_step(FcInstance *inst, const char *fname, double t, double step) {
     }
     if (fmu_check_step_size(FMU_CORE(inst), fname, step)) return 1;
     /* a sampled controller: one step is one sample period, from the sample it is at */
-    t_now = fc_time(inst);
+    t_now = fmu_time(inst);
     if (!(fabs(step - h) <= 1e-9 * h)) {
         LOG_ERROR("%s: Invalid argument communicationStepSize = %.17g: the controller samples"
                   " every h = %.17g s (set the parameter h to the master's step).", fname, step, h);

@@ -32,14 +32,11 @@ typedef struct {
 
 #define FC_VR_TIME 0u
 
-FMU_INTERNAL FcInstance *fc_instantiate(size_t size, const char *name, int logging_on,
-                                        const FmuVersion *version, FmuAllocate allocate,
-                                        FmuRelease release);
-FMU_INTERNAL void fc_free_instance(FcInstance *inst);
-FMU_INTERNAL int fc_set_start_time(FcInstance *inst, const char *fname, double start,
-                                   int stop_defined, double stop);
-FMU_INTERNAL int fc_exit_initialization_mode(FcInstance *inst, const char *fname);
-FMU_INTERNAL void fc_reset(FcInstance *inst);
+/* The hooks of ../common/fmu_model.h: instantiate, free, start time, initialization, reset,
+   doStep (one sample period from t, which must be the controller's sample time, by h, which
+   must be h), time (of the sample the FMU is at). */
+#define FMU_INSTANCE FcInstance
+#include "fmu_model.h"
 
 /* Value references are the importer's (unsigned 32 bits); every one is checked first. */
 FMU_INTERNAL int fc_get_float64(FcInstance *inst, const char *fname, const unsigned vr[], size_t n,
@@ -55,10 +52,5 @@ FMU_INTERNAL int fc_no_variable(FcInstance *inst, const char *fname, const unsig
                                 const void *value, const char *type);
 /* The FMI 3 type name of a variable ("Float64"/"Int32"), NULL if none has vr. */
 FMU_INTERNAL const char *fc_type_of(const FcInstance *inst, unsigned vr);
-
-/* One sample period from t (must be the controller's sample time) by h (must be h). */
-FMU_INTERNAL int fc_do_step(FcInstance *inst, const char *fname, double t, double h);
-/* The time of the sample the FMU is at. */
-FMU_INTERNAL double fc_time(const FcInstance *inst);
 
 #endif

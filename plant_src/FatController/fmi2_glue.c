@@ -1,5 +1,6 @@
 /* FMI 2.0 co-simulation layer of FatController: the fmi2* functions, the allowed states of
-   each (a mask per function), their arguments and status codes. The instance, state machine,
+   each (a mask per function), their arguments and status codes; the entry points every glue
+   defines alike (lifecycle, FMU states) are ../common/fmu_entries.h. The instance, state machine,
    logging, argument checks and FMU states are the framework's (../common/fmu_core.c, shared
    with the plant), the controller's variables and stepping fc_fmu.c, the controller itself
    model.c around the kernel fat_kernel.c. Timing: fc_fmu.h. */
@@ -9,6 +10,7 @@
 #include "fmi2Functions.h"
 #include "config.h"
 #include "fc_fmu.h"
+#include "fmu_entries.h"
 
 #define MASK_fmi2SetDebugLogging ALL_STATES
 #define MASK_fmi2FreeInstance ALL_STATES
@@ -72,12 +74,8 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    ENTER(fmi2SetDebugLogging);
-    return STATUS(fmu_set_debug_logging(FMU_CORE(inst), fname, loggingOn != fmi2False,
-                                        nCategories, categories));
-}
+/* SetDebugLogging, FreeInstance, ExitInitializationMode, Terminate, Reset */
+FMU_LIFECYCLE_ENTRIES(fmi2, fmi2Component)
 
 static void instantiate_error(const fmi2CallbackFunctions *f, fmi2String name, const char *msg) {
     if (f && f->logger) log_fmi2(f, name ? name : "?", 1, "logStatusError", msg);
@@ -113,9 +111,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "fmi2Instantiate: Wrong GUID, expected " MODEL_GUID ".");
         return NULL;
     }
-    inst = (Instance *)(void *)fc_instantiate(sizeof(Instance), instanceName,
-                                              loggingOn != fmi2False, &version,
-                                              functions->allocateMemory, functions->freeMemory);
+    inst = (Instance *)(void *)fmu_instantiate(sizeof(Instance), instanceName,
+                                               loggingOn != fmi2False, &version,
+                                               functions->allocateMemory, functions->freeMemory);
     if (!inst) {
         instantiate_error(functions, instanceName, "fmi2Instantiate: Out of memory.");
         return NULL;
@@ -126,42 +124,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return inst;
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    FcInstance *inst = (FcInstance *)c;
-    if (fmu_allowed(FMU_CORE(inst), MASK_fmi2FreeInstance, "fmi2FreeInstance"))
-        fc_free_instance(inst);
-}
-
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined,
                                fmi2Real stopTime) {
     ENTER(fmi2SetupExperiment);
     (void)toleranceDefined;
     (void)tolerance;
-    return STATUS(fc_set_start_time(inst, fname, startTime, stopTimeDefined != fmi2False,
-                                    stopTime));
+    return STATUS(fmu_set_start_time(inst, fname, startTime, stopTimeDefined != fmi2False,
+                                     stopTime));
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     ENTER(fmi2EnterInitializationMode);
     inst->core.state = InitializationMode;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    ENTER(fmi2ExitInitializationMode);
-    return STATUS(fc_exit_initialization_mode(inst, fname));
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    ENTER(fmi2Terminate);
-    inst->core.state = Terminated;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c) {
-    ENTER(fmi2Reset);
-    fc_reset(inst);
     return fmi2OK;
 }
 
@@ -215,37 +190,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ---------------------------------------------------------------- FMU states */
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    ENTER(fmi2GetFMUstate);
-    return STATUS(fmu_get_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    ENTER(fmi2SetFMUstate);
-    return STATUS(fmu_set_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    ENTER(fmi2FreeFMUstate);
-    return STATUS(fmu_free_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    ENTER(fmi2SerializedFMUstateSize);
-    return STATUS(fmu_serialized_state_size(FMU_CORE(inst), fname, FMUstate, size));
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
-                                 size_t size) {
-    ENTER(fmi2SerializeFMUstate);
-    return STATUS(fmu_serialize_state(FMU_CORE(inst), fname, FMUstate, serializedState, size));
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
-                                   fmi2FMUstate *FMUstate) {
-    ENTER(fmi2DeSerializeFMUstate);
-    return STATUS(fmu_deserialize_state(FMU_CORE(inst), fname, serializedState, size, FMUstate));
-}
+FMU_STATE_ENTRIES(fmi2, fmi2Component, FMUstate, DeSerialize)
 
 /* ---------------------------------------------------------------- not provided */
 
@@ -282,7 +227,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     ENTER(fmi2DoStep);
     (void)noSetFMUStatePriorToCurrentPoint;
-    return STATUS(fc_do_step(inst, fname, currentCommunicationPoint, communicationStepSize));
+    return STATUS(fmu_do_step(inst, fname, currentCommunicationPoint, communicationStepSize));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -310,7 +255,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     ENTER_STATUS(fmi2GetRealStatus);
     CHECK_PTR(value)
     if (s == fmi2LastSuccessfulTime) {
-        *value = fc_time(inst);
+        *value = fmu_time(inst);
         return fmi2OK;
     }
     return no_status(inst, fname, value);

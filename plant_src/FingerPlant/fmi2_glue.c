@@ -1,11 +1,13 @@
 /* FMI 2.0 layer, co-simulation and Model Exchange: the fmi2* functions, their
-   arguments, status and allowed states. The instance, logging, checks and FMU states live in
-   fmu_common.c, the physics in model.c. */
+   arguments, status and allowed states. The entry points every glue defines alike (lifecycle,
+   FMU states) are ../common/fmu_entries.h; the instance, logging, checks and FMU states live in
+   ../common/fmu_core.c, the plant's part of them in fmu_common.c, the physics in model.c. */
 
 #include <string.h>
 
 #include "fmi2Functions.h"
 #include "fmu_common.h"
+#include "fmu_entries.h"
 
 #define MASK_fmi2SetDebugLogging ALL_STATES
 #define MASK_fmi2FreeInstance ALL_STATES
@@ -106,12 +108,8 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    ENTER(fmi2SetDebugLogging);
-    return STATUS(fmu_set_debug_logging(FMU_CORE(inst), fname, loggingOn != fmi2False, nCategories,
-                                        categories));
-}
+/* SetDebugLogging, FreeInstance, ExitInitializationMode, Terminate, Reset */
+FMU_LIFECYCLE_ENTRIES(fmi2, fmi2Component)
 
 static void instantiate_error(const fmi2CallbackFunctions *f, fmi2String name, const char *msg) {
     if (f && f->logger) log_fmi2(f, name ? name : "?", 1, "logStatusError", msg);
@@ -161,42 +159,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return inst;
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    FmuInstance *inst = (FmuInstance *)c;
-    if (fmu_allowed(FMU_CORE(inst), MASK_fmi2FreeInstance, "fmi2FreeInstance")) fmu_free_instance(inst);
-}
-
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined,
                                fmi2Real stopTime) {
     ENTER(fmi2SetupExperiment);
     (void)toleranceDefined;
     (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    return STATUS(fmu_set_start_time(inst, fname, startTime));
+    return STATUS(fmu_set_start_time(inst, fname, startTime, stopTimeDefined != fmi2False,
+                                     stopTime));
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     ENTER(fmi2EnterInitializationMode);
     inst->core.state = InitializationMode;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    ENTER(fmi2ExitInitializationMode);
-    return STATUS(fmu_exit_initialization_mode(inst, fname));
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    ENTER(fmi2Terminate);
-    inst->core.state = Terminated;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c) {
-    ENTER(fmi2Reset);
-    fmu_reset(inst);
     return fmi2OK;
 }
 
@@ -274,46 +249,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ---------------------------------------------------------------- FMU state */
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    ENTER(fmi2GetFMUstate);
-    CHECK_PTR(FMUstate)
-    return STATUS(fmu_get_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    ENTER(fmi2SetFMUstate);
-    CHECK_PTR(FMUstate)
-    return STATUS(fmu_set_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    ENTER(fmi2FreeFMUstate);
-    CHECK_PTR(FMUstate)
-    return STATUS(fmu_free_state(FMU_CORE(inst), fname, FMUstate));
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    ENTER(fmi2SerializedFMUstateSize);
-    CHECK_PTR(FMUstate)
-    CHECK_PTR(size)
-    return STATUS(fmu_serialized_state_size(FMU_CORE(inst), fname, FMUstate, size));
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
-                                 fmi2Byte serializedState[], size_t size) {
-    ENTER(fmi2SerializeFMUstate);
-    CHECK_PTR(FMUstate)
-    CHECK_PTR(serializedState)
-    return STATUS(fmu_serialize_state(FMU_CORE(inst), fname, FMUstate, serializedState, size));
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
-                                   size_t size, fmi2FMUstate *FMUstate) {
-    ENTER(fmi2DeSerializeFMUstate);
-    CHECK_PTR(serializedState)
-    CHECK_PTR(FMUstate)
-    return STATUS(fmu_deserialize_state(FMU_CORE(inst), fname, serializedState, size, FMUstate));
-}
+FMU_STATE_ENTRIES(fmi2, fmi2Component, FMUstate, DeSerialize)
 
 /* ---------------------------------------------------------------- not provided */
 

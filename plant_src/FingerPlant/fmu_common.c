@@ -106,7 +106,10 @@ void fmu_free_instance(FmuInstance *inst) {
 
 /* ---------------------------------------------------------------- lifecycle, doStep */
 
-ModelStatus fmu_set_start_time(FmuInstance *inst, const char *fname, double start_time) {
+/* The plant's model has no use for a stop time. */
+int fmu_set_start_time(FmuInstance *inst, const char *fname, double start_time, int stop_defined,
+                       double stop) {
+    (void)stop_defined, (void)stop;
     if (!isfinite(start_time)) {
         LOG_ERROR("%s: startTime must be finite but was %g.", fname, start_time);
         return MODEL_ERROR;
@@ -115,7 +118,7 @@ ModelStatus fmu_set_start_time(FmuInstance *inst, const char *fname, double star
     return MODEL_OK;
 }
 
-ModelStatus fmu_exit_initialization_mode(FmuInstance *inst, const char *fname) {
+int fmu_exit_initialization_mode(FmuInstance *inst, const char *fname) {
     char err[ERRLEN];
     ModelMemory mem = memory_of(inst);
     if (model_prepare(&inst->m, &mem, err, sizeof(err)) ||
@@ -144,7 +147,7 @@ void fmu_reset(FmuInstance *inst) {
     inst->core.state = Instantiated;
 }
 
-ModelStatus fmu_do_step(FmuInstance *inst, const char *fname, double t, double h) {
+int fmu_do_step(FmuInstance *inst, const char *fname, double t, double h) {
     char err[ERRLEN];
     int was_in_contact;
     if (fmu_check_step_size(FMU_CORE(inst), fname, h)) return MODEL_ERROR;
@@ -166,6 +169,8 @@ ModelStatus fmu_do_step(FmuInstance *inst, const char *fname, double t, double h
                   inst->m.out_x_e);
     return MODEL_OK;
 }
+
+double fmu_time(const FmuInstance *inst) { return inst->m.time; }
 
 /* ---------------------------------------------------------------- get / set */
 

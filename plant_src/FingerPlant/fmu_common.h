@@ -26,22 +26,10 @@ typedef struct {
     ModelData m;
 } FmuInstance;
 
-/* An instance of size bytes (a glue's struct that begins with an FmuInstance),
-   in state Instantiated with the model's defaults; NULL if out of memory. The
-   glue sets core.logger and core.logger_env. */
-FMU_INTERNAL FmuInstance *fmu_instantiate(size_t size, const char *name, int logging_on,
-                                          const FmuVersion *version, FmuAllocate allocate,
-                                          FmuRelease release);
-/* Frees the instance unless it is NULL or not live (freed already): a double
-   free is then harmless. */
-FMU_INTERNAL void fmu_free_instance(FmuInstance *inst);
-
-FMU_INTERNAL ModelStatus fmu_set_start_time(FmuInstance *inst, const char *fname,
-                                            double start_time);
-FMU_INTERNAL ModelStatus fmu_exit_initialization_mode(FmuInstance *inst, const char *fname);
-FMU_INTERNAL void fmu_reset(FmuInstance *inst);
-/* One communication step from t by h. */
-FMU_INTERNAL ModelStatus fmu_do_step(FmuInstance *inst, const char *fname, double t, double h);
+/* The hooks of ../common/fmu_model.h: instantiate, free, start time, initialization, reset,
+   doStep, time. */
+#define FMU_INSTANCE FmuInstance
+#include "fmu_model.h"
 
 /* Checks that vr names a variable of this type, in the model's words. */
 FMU_INTERNAL ModelStatus fmu_check_vr(FmuInstance *inst, const char *fname, unsigned vr,

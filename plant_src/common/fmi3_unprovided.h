@@ -1,10 +1,9 @@
 /* The FMI 3.0 functions neither of fatcosim's FMUs provides (Model Exchange, Scheduled
    Execution, clocks, configuration mode, event mode, derivatives, dependencies), written once
-   and included at the end of each FMI 3.0 glue (FingerPlant/fmi3_glue.c,
-   FatController/fmi3_glue.c). Each exists, because an importer may look them all up, guards
-   the state machine and returns fmi3Error. The glue defines ENTER_MASK(F, MASK) (declares
-   `inst` and `fname`, refuses a call in a state outside MASK), NOT_PROVIDED(WHY), MASK_GET
-   and MASK_NONE first, and includes fmi3Functions.h. */
+   and included at the end of fmi3_entries.h (the FMI 3.0 entry points of both FMUs). Each
+   exists, because an importer may look them all up, guards the state machine and returns
+   fmi3Error. fmi3_entries.h defines ENTER_MASK(F, MASK) (declares `inst` and `fname`, refuses
+   a call in a state outside MASK), NOT_PROVIDED(WHY), MASK_GET and MASK_NONE first. */
 
 #ifndef FATCOSIM_FMI3_UNPROVIDED_H
 #define FATCOSIM_FMI3_UNPROVIDED_H

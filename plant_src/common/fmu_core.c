@@ -223,7 +223,8 @@ int fmu_get_state(FmuCore *core, const char *fname, void **state) {
 int fmu_set_state(FmuCore *core, const char *fname, const void *state) {
     const SavedHeader *s = (const SavedHeader *)state;
     char err[ERRLEN];
-    if (!s || !valid_header(core, s)) return not_ours(core, fname);
+    if (fmu_check_ptr(core, fname, state, core->version.state_arg)) return 1;
+    if (!valid_header(core, s)) return not_ours(core, fname);
     if (check_saved(core, fname, s)) return 1;
     err[0] = '\0';
     if (core->saved->restore(core, payload_of(s), payload_size(s), s->state, err)) {
@@ -247,8 +248,10 @@ int fmu_free_state(FmuCore *core, const char *fname, void **state) {
 
 int fmu_serialized_state_size(FmuCore *core, const char *fname, const void *state, size_t *size) {
     const SavedHeader *s = (const SavedHeader *)state;
-    if (fmu_check_ptr(core, fname, size, "size")) return 1;
-    if (!s || !valid_header(core, s)) return not_ours(core, fname);
+    if (fmu_check_ptr(core, fname, state, core->version.state_arg) ||
+        fmu_check_ptr(core, fname, size, "size"))
+        return 1;
+    if (!valid_header(core, s)) return not_ours(core, fname);
     *size = (size_t)s->size;
     return 0;
 }
@@ -256,8 +259,10 @@ int fmu_serialized_state_size(FmuCore *core, const char *fname, const void *stat
 int fmu_serialize_state(FmuCore *core, const char *fname, const void *state, void *bytes,
                         size_t size) {
     const SavedHeader *s = (const SavedHeader *)state;
-    if (!s || !valid_header(core, s)) return not_ours(core, fname);
-    if (fmu_check_ptr(core, fname, bytes, "serializedState")) return 1;
+    if (fmu_check_ptr(core, fname, state, core->version.state_arg) ||
+        fmu_check_ptr(core, fname, bytes, "serializedState"))
+        return 1;
+    if (!valid_header(core, s)) return not_ours(core, fname);
     if (size < s->size) {
         fmu_log(core, 1, "logStatusError",
                 "%s: size = %lu is too small, this serialized state needs %lu bytes.", fname,

@@ -126,7 +126,9 @@ FMU_INTERNAL int fmu_check_finite(FmuCore *core, const char *fname, double value
 /* A communication step size: > 0 and finite. */
 FMU_INTERNAL int fmu_check_step_size(FmuCore *core, const char *fname, double h);
 
-/* FMU states; *state NULL makes a new one, else it is overwritten. 0, or 1 and logged. */
+/* FMU states; *state NULL makes a new one, else it is overwritten. 0, or 1 and logged. Every
+   pointer argument is checked (a NULL one is refused, named as the glue names it), in the
+   order of the function's arguments, before anything else. */
 FMU_INTERNAL int fmu_get_state(FmuCore *core, const char *fname, void **state);
 FMU_INTERNAL int fmu_set_state(FmuCore *core, const char *fname, const void *state);
 /* Frees *state (if ours or NULL) and sets it NULL. */

@@ -205,7 +205,7 @@ def guid(scenario: Scenario, fmi: int = 2, feedthrough: bool = False) -> str:
     kernel = Path(__file__).resolve().parents[1] / "control" / "fast_kernel"
     common = src.parent / "common"
     for f in [*(src / n for n in (*SOURCES, *HEADERS, "fmi3_glue.c")),
-              *(common / n for n in (*COMMON, "fmi3_unprovided.h")),
+              *(common / n for n in (*COMMON, *COMMON3)),
               kernel / "fat_kernel.c", kernel / "fat_kernel.h"]:
         digest.update(f.read_bytes())
     h = digest.hexdigest()
@@ -376,7 +376,9 @@ def _model_description3(scenario: Scenario, feedthrough: bool) -> str:
 SOURCES = ("model.c", "fc_fmu.c", "fmi2_glue.c")
 HEADERS = ("config.h", "model.h", "fc_fmu.h")
 #: The FMI framework shared with the plant (plant_src/common).
-COMMON = ("fmu_core.c", "fmu_core.h")
+COMMON = ("fmu_core.c", "fmu_core.h", "fmu_model.h", "fmu_entries.h")
+#: ... and its FMI 3.0 entry points.
+COMMON3 = ("fmi3_entries.h", "fmi3_unprovided.h")
 
 
 def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str = "native",
@@ -432,7 +434,7 @@ def build_controller_fmu(scenario: Scenario, out: str | Path, *, platform: str =
         doc.write_text(_documentation(xml, scenario, fmi, feedthrough), encoding="utf-8")
         members = [(md, "modelDescription.xml"), (doc, "documentation/index.html")]
         sources = SOURCES if fmi == 2 else tuple(s.replace("fmi2", "fmi3") for s in SOURCES)
-        common = COMMON if fmi == 2 else (*COMMON, "fmi3_unprovided.h")
+        common = COMMON if fmi == 2 else (*COMMON, *COMMON3)
         members += [(src / f, f"sources/{f}") for f in (*sources, *HEADERS)]
         members += [(src.parent / "common" / f, f"sources/{f}") for f in common]
         members.append((start, "sources/fc_start.h"))

@@ -61,9 +61,12 @@ C_SOURCES = ("model.c", "fmu_common.c", "fmi2_glue.c", *COMMON_SOURCES)
 #: glue, model and build descriptions.
 DEFAULT_FMU3 = DEFAULT_FMU.with_name(f"{MODEL_IDENTIFIER}3.fmu")
 C_SOURCES3 = ("model.c", "fmu_common.c", "fmi3_glue.c", *COMMON_SOURCES)
+#: The FMI 3.0 entry points shared with the controller FMU (plant_src/common).
+FMI3_HEADERS = tuple(str(COMMON_DIR / h) for h in ("fmi3_entries.h", "fmi3_unprovided.h"))
 MODEL_DESCRIPTION3 = "modelDescription3.xml"
 BUILD_DESCRIPTION3 = "buildDescription3.xml"
-HEADERS = ("config.h", "model.h", "fmu_common.h", str(COMMON_DIR / "fmu_core.h"))
+HEADERS = ("config.h", "model.h", "fmu_common.h",
+           *(str(COMMON_DIR / h) for h in ("fmu_core.h", "fmu_model.h", "fmu_entries.h")))
 CROSS_CHECK_FILES = (
     f"{MODEL_IDENTIFIER}_in.csv",
     f"{MODEL_IDENTIFIER}_ref.csv",
@@ -459,7 +462,7 @@ def build_fmu3(out_path: str | os.PathLike | None = None, *, force: bool = False
     binary_dir, suffix = _platform3()
     members = [(MODEL_DIR / MODEL_DESCRIPTION3, "modelDescription.xml")]
     members += [(MODEL_DIR / f, f"sources/{Path(f).name}")
-                for f in (*C_SOURCES3, *HEADERS, str(COMMON_DIR / "fmi3_unprovided.h"))]
+                for f in (*C_SOURCES3, *HEADERS, *FMI3_HEADERS)]
     members.append((MODEL_DIR / BUILD_DESCRIPTION3, "sources/buildDescription.xml"))
     return _build(out, force, cc, C_SOURCES3, binary_dir, suffix, members, platform, fmi=3)
 
