@@ -237,6 +237,32 @@ def test_fmi3_refuses_bad_calls(fat3, trace):
     f.freeInstance()
 
 
+def test_fmi3_state_functions_name_a_null_argument(fat3):
+    """The FMU-state entry points (plant_src/common/fmu_entries.h) leave every pointer check to
+    the framework, in the order of the arguments, as the plant's: a NULL state is named, not
+    taken for a foreign one; Get/SetFMUState keep the controller's mask (not in Instantiated)."""
+    from ctypes import byref, c_size_t, c_ubyte
+
+    from fmpy.fmi1 import FMICallException
+
+    f = _slave3(fat3)
+    size = c_size_t(0)
+    calls = {"fmi3SerializedFMUStateSize": lambda: f.fmi3SerializedFMUStateSize(f.component, None,
+                                                                                byref(size)),
+             "fmi3SerializeFMUState": lambda: f.fmi3SerializeFMUState(f.component, None,
+                                                                      (c_ubyte * 8)(), 8),
+             "fmi3FreeFMUState": lambda: f.fmi3FreeFMUState(f.component, None)}
+    for name, call in calls.items():
+        with pytest.raises(FMICallException):
+            call()
+        assert f.log[-1] == (3, f"{name}: Invalid argument FMUState = NULL."), name
+    with pytest.raises(FMICallException):
+        f.getFMUState()
+    assert f.log[-1] == (3, "fmi3GetFMUState: Illegal call sequence (the instance is in state "
+                            "Instantiated).")
+    f.freeInstance()
+
+
 @pytest.mark.parametrize("which", ["fat3_ft", "fat2_ft"])
 def test_feedthrough_is_declared_and_real(which, request, trace):
     """ModelStructure: every output depends on every input. And it does: at a communication
