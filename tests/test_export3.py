@@ -136,7 +136,7 @@ def test_only_fmi3_symbols_are_exported(fat3, tmp_path):
                          check=True).stdout
     symbols = {line.split()[-1] for line in out.splitlines() if line.split()[1:2] == ["T"]}
     assert symbols and all(s.startswith("fmi3") for s in symbols), symbols
-    assert not {"fat_step", "fmu_core_new", "fc_do_step"} & symbols
+    assert not {"fat_step", "fmu_core_new", "fmu_do_step"} & symbols
 
 
 @pytest.mark.parametrize("coupling", ["sequential", "jacobi"])
@@ -237,6 +237,32 @@ def test_fmi3_refuses_bad_calls(fat3, trace):
     f.freeInstance()
 
 
+def test_fmi3_state_functions_name_a_null_argument(fat3):
+    """The FMU-state entry points (plant_src/common/fmu_entries.h) leave every pointer check to
+    the framework, in the order of the arguments, as the plant's: a NULL state is named, not
+    taken for a foreign one; Get/SetFMUState keep the controller's mask (not in Instantiated)."""
+    from ctypes import byref, c_size_t, c_ubyte
+
+    from fmpy.fmi1 import FMICallException
+
+    f = _slave3(fat3)
+    size = c_size_t(0)
+    calls = {"fmi3SerializedFMUStateSize": lambda: f.fmi3SerializedFMUStateSize(f.component, None,
+                                                                                byref(size)),
+             "fmi3SerializeFMUState": lambda: f.fmi3SerializeFMUState(f.component, None,
+                                                                      (c_ubyte * 8)(), 8),
+             "fmi3FreeFMUState": lambda: f.fmi3FreeFMUState(f.component, None)}
+    for name, call in calls.items():
+        with pytest.raises(FMICallException):
+            call()
+        assert f.log[-1] == (3, f"{name}: Invalid argument FMUState = NULL."), name
+    with pytest.raises(FMICallException):
+        f.getFMUState()
+    assert f.log[-1] == (3, "fmi3GetFMUState: Illegal call sequence (the instance is in state "
+                            "Instantiated).")
+    f.freeInstance()
+
+
 @pytest.mark.parametrize("which", ["fat3_ft", "fat2_ft"])
 def test_feedthrough_is_declared_and_real(which, request, trace):
     """ModelStructure: every output depends on every input. And it does: at a communication
@@ -324,3 +350,7 @@ def test_one_framework_for_both_fmus(fat3, fat_fmu_2):
     for glue in ("fmi2_glue.c", "fmi3_glue.c"):
         text = (src / "FatController" / glue).read_text()
         assert "Illegal call sequence" not in text and "memcpy" not in text
+        # nor the entry points every glue defines alike (plant_src/common/fmu_entries.h)
+        assert "FMUstate(" not in text and "FMUState(" not in text and "Terminate(" not in text
+    for h in ("fmi3_entries.h", "fmi3_unprovided.h", "fmu_entries.h", "fmu_model.h"):
+        assert zipfile.ZipFile(fat3).read(f"sources/{h}") == (src / "common" / h).read_bytes()
