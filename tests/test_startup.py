@@ -52,3 +52,62 @@ def test_the_model_description_is_read_once_per_process(plant_fmu, monkeypatch):
     assert check_plants([s], [plant_fmu]) is None
     open_plant(s, plant_fmu).close()
     assert len(calls) == 1
+
+
+def test_the_fmi_version_is_read_once_per_file_version(plant_fmu, tmp_path, monkeypatch):
+    """`fmi_version_of` reads the zip once per process and file version (the forked child
+    inherits it); a rewritten file is read again."""
+    import shutil
+    import fatcosim.plant.opening as opening
+
+    calls = []
+    real = opening._read_fmi_version
+    monkeypatch.setattr(opening, "_read_fmi_version", lambda p: calls.append(p) or real(p))
+    monkeypatch.setattr(opening, "_VERSIONS", {})
+    copy = tmp_path / "p.fmu"
+    shutil.copy(plant_fmu, copy)
+    assert opening.fmi_version_of(copy) == opening.fmi_version_of(copy) == "2.0"
+    assert len(calls) == 1
+    stat = copy.stat()
+    import os
+    os.utime(copy, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000_000))  # a new version of the file
+    assert opening.fmi_version_of(copy) == "2.0"
+    assert len(calls) == 2
+
+
+def test_a_run_unpacks_only_what_it_loads(plant_fmu):
+    """The plant's temporary folder holds its binary and model description, not the FMU's
+    sources/ or documentation/ (which the FMU holds: else this test could not fail); the
+    plant runs from it and the folder goes with close()."""
+    import zipfile
+    from fatcosim.plant.fmu import FMUPlant
+
+    names = zipfile.ZipFile(plant_fmu).namelist()
+    assert any(n.startswith("sources/") for n in names) and any(n.startswith("documentation/") for n in names)
+    plant = FMUPlant(plant_fmu)
+    try:
+        y = plant.initialize(0.0, 1.0)
+        unzip = Path(plant._unzip)
+        got = sorted(str(p.relative_to(unzip)) for p in unzip.rglob("*") if p.is_file())
+        assert got == sorted(n for n in names if not n.startswith(("sources/", "documentation/")))
+        assert len(y) == len(plant.output_names)
+    finally:
+        plant.close()
+    assert not unzip.exists()
+
+
+def test_the_command_line_runs_numpy_without_a_blas_thread_pool():
+    """`main` sets the BLAS thread counts to 1 before numpy's import, unless the environment
+    names them."""
+    import os
+    code = ("import os, sys; from fatcosim.cli import main; "
+            "rc = main(['scenarios', 'list']); "
+            "print(rc, os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-3:] == ["0", "1", "1"]
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       env={**env, "OPENBLAS_NUM_THREADS": "2"})
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-3:] == ["0", "2", "1"]

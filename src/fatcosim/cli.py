@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import sys
 import time
 from pathlib import Path
@@ -15,6 +16,10 @@ __all__ = ["main"]
 
 #: Errors of a write that no command input could avoid (a full disk or quota, a too large file).
 _WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+#: The BLAS / OpenMP thread counts `main` sets to 1 unless the environment names them: numpy's
+#: import otherwise starts OpenBLAS's thread pool, which fatcosim's small arrays never use
+#: (docs/performance.md, issue 24; the plant children always had them at 1).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 class ProgressPrinter:
@@ -142,8 +147,7 @@ def _cmd_build(args) -> int:
 
 def _cmd_run(args) -> int:
     from .engine.batch import check_plants, duplicate_names, run_batch
-    from .engine.master import resolve_fmu
-    from .plant.build import ensure_fmu_or_report, fmu_is_stale
+    from .plant.build import DEFAULT_FMU, ensure_fmu_or_report, fmu_is_stale
     from .scenario.schema import ScenarioError, load_scenario
 
     from .data import resolve_scenario_path
@@ -167,13 +171,14 @@ def _cmd_run(args) -> int:
                   "scenario file is taken from the scenario file's folder, one given with --set from "
                   "the current directory)", file=sys.stderr)
             return EXIT_INPUT
+    default = DEFAULT_FMU  # checked fresh here once, not again per scenario (issue 24)
     if any(s.plant.fmu is None for s in scenarios) and fmu_is_stale():
         print("building the plant FMU from plant_src/ ...", file=sys.stderr)
-        built = ensure_fmu_or_report(sys.stderr)
-        if built is None:
+        default = ensure_fmu_or_report(sys.stderr)
+        if default is None:
             return EXIT_BUILD
-        print(f"built {built}", file=sys.stderr)
-    fmus = [resolve_fmu(s) for s in scenarios]
+        print(f"built {default}", file=sys.stderr)
+    fmus = [Path(s.plant.fmu) if s.plant.fmu is not None else default for s in scenarios]
     problem = check_plants(scenarios, fmus)
     if problem:
         print(f"error: {problem}", file=sys.stderr)
@@ -363,6 +368,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``fatcosim`` command; returns the exit status (see ``fatcosim --help``)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    for var in BLAS_THREADS:  # before numpy's import: fatcosim's arrays are small (issue 24)
+        os.environ.setdefault(var, "1")
     parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))
     if any(a in ("-h", "--help") for a in argv):
         _wrap_all(parser)

@@ -17,14 +17,13 @@ import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
-from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from .contract import (CONTRACT, CONTRACT_INPUTS, CONTRACT_OUTPUTS, ENVIRONMENT_PREFIXES,  # noqa: F401
                        OPTIONAL_OUTPUTS, _BY_NAME, ContractVariable, PlantError, inspect_hint)
-from .opening import interface_options, read_plant_description, select_interface  # noqa: F401
+from .opening import extract_for_run, interface_options, read_plant_description, select_interface  # noqa: F401
 from .mapping import _FLOAT_TYPES, ContractMapping, _is_table, _mapping
 
 __all__ = ["FMUPlant", "PlantError", "code_loaded", "select_interface", "interface_options", "ContractVariable", "CONTRACT", "CONTRACT_INPUTS",
@@ -233,7 +232,7 @@ class FMUPlant(ContractMapping):
             if self._instantiated and self._fmu is not None:
                 self._enter_initialization(start_time, stop_time)  # again, after reset(): no new instance
             else:
-                self._unzip = extract(str(self.path))
+                self._unzip = extract_for_run(self.path)  # sources/, documentation/ stay zipped
                 if self.fmi_version == 2:
                     self._init2(start_time, stop_time)
                 else:

@@ -34,10 +34,10 @@ import ctypes
 import math
 import shutil
 
-from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
 from .fmu import FMUPlant, PlantError
+from .opening import extract_for_run
 
 __all__ = ["MEPlant", "DEFAULT_RTOL", "MAX_EVENT_ITERATIONS", "MAX_EVENTS_PER_STEP"]
 
@@ -111,7 +111,7 @@ class MEPlant(FMUPlant):
         self._needs_step_call = md.modelExchange.needsCompletedIntegratorStep
         with self._initialization_errors():
             if not (self._instantiated and self._fmu is not None):  # else: again, after a reset
-                self._unzip = extract(str(self.path))
+                self._unzip = extract_for_run(self.path)  # sources/, documentation/ stay zipped
                 self._instantiate2(FMU2Model)
             self._enter_initialization(start_time, stop_time, tolerance=self.rtol)
             self._initialized = True

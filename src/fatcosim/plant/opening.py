@@ -16,7 +16,30 @@ from fmpy import read_model_description
 from .contract import PlantError
 
 __all__ = ["open_plant", "select_interface", "interface_options", "read_plant_description",
-           "fmi_version_of"]
+           "fmi_version_of", "extract_for_run"]
+
+#: The folders of an FMU a run never reads (FMI 2.0/3.0: the model's C sources and its
+#: documentation); :func:`extract_for_run` leaves them in the zip.
+NOT_RUN = ("sources/", "documentation/")
+
+
+def _runtime_member(name: str) -> bool:
+    return not name.startswith(NOT_RUN)
+
+
+def extract_for_run(path) -> str:
+    """The FMU at ``path`` unpacked into a new temporary folder (returned) for loading its binary:
+    every member but those under :data:`NOT_RUN` (issue 24: the sources and documentation were
+    half of what a run's start unpacked). fmpy's ``extract`` checks every member's name first, as
+    before; an fmpy without its ``include`` filter unpacks everything."""
+    from fmpy import extract
+
+    try:
+        return extract(str(path), include=_runtime_member)
+    except TypeError as exc:  # pragma: no cover - an fmpy older than the filter
+        if "include" not in str(exc):
+            raise
+        return extract(str(path))
 
 
 def _missing_fmu_hint(path: Path) -> str:
@@ -29,17 +52,41 @@ def _missing_fmu_hint(path: Path) -> str:
             "file's folder, one given with --set from the current directory")
 
 
+_VERSIONS: dict = {}
+
+
+def _file_key(path: Path) -> tuple:
+    """What identifies one version of a file in this process: resolved path, size, modification time."""
+    st = path.stat()
+    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+
+
 def fmi_version_of(path) -> str | None:
     """The ``fmiVersion`` attribute of an FMU's modelDescription.xml (None when absent).
 
     Read with the standard library, so that an FMU of a version fmpy would misread (FMI 1.0)
-    is still recognised.
+    is still recognised; once per process and file version (as :func:`_model_description`: the
+    parent's check and its forked plant child share the read).
 
     Raises
     ------
     PlantError
         Not a zip file, or no readable modelDescription.xml in it.
     """
+    path = Path(path)
+    try:
+        key = _file_key(path)
+    except OSError as exc:
+        raise PlantError(path, f"not a readable FMU: {exc}") from exc
+    if key not in _VERSIONS:
+        version = _read_fmi_version(path)
+        if len(_VERSIONS) > 32:
+            _VERSIONS.clear()
+        _VERSIONS[key] = version
+    return _VERSIONS[key]
+
+
+def _read_fmi_version(path: Path) -> str | None:
     try:
         with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as fh:
             for _, elem in ElementTree.iterparse(fh, events=("start",)):
@@ -58,9 +105,7 @@ def _model_description(path):
     """fmpy's model description of the FMU at ``path``, read once per process and file version
     (keyed by the resolved path, size and modification time; issue 24: it was read up to three
     times a process)."""
-    path = Path(path)
-    st = path.stat()
-    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    key = _file_key(Path(path))
     md = _DESCRIPTIONS.get(key)
     if md is None:
         md = read_model_description(str(path), validate=False)
