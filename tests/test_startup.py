@@ -111,3 +111,47 @@ def test_the_command_line_runs_numpy_without_a_blas_thread_pool():
                        env={**env, "OPENBLAS_NUM_THREADS": "2"})
     assert p.returncode == 0, p.stderr
     assert p.stdout.split()[-3:] == ["0", "2", "1"]
+
+
+def _fresh(monkeypatch):
+    import fatcosim.scenario.schema as schema
+    monkeypatch.setattr(schema, "_PROFILES", {})
+    return schema
+
+
+def test_profiles_read_again_are_the_same_and_a_changed_one_is_new(monkeypatch):
+    """A profile table read before gives the profile it gave (the tune's candidates and the
+    plant child's runs rebuild the same ones); a changed table, or one read from a file, is
+    read anew: every scenario equals one built with an empty memo."""
+    schema = _fresh(monkeypatch)
+    from fatcosim.scenario.schema import load_scenario, scenario_from_dict, scenario_to_dict
+
+    base = scenario_to_dict(load_scenario(S40K))
+    a, b = scenario_from_dict(base), scenario_from_dict(base)
+    assert a == b and a.references.y_d is b.references.y_d and len(schema._PROFILES) >= 4
+    moved = scenario_to_dict(a)
+    moved["references"]["y_d"]["offset"] = base["references"]["y_d"]["offset"] + 0.001
+    c = scenario_from_dict(moved)
+    assert c.references.y_d != a.references.y_d and c.references.x_d is a.references.x_d
+    schema._PROFILES.clear()
+    assert scenario_from_dict(moved) == c and scenario_from_dict(base) == a
+
+
+def test_a_profile_from_a_table_file_is_read_again(monkeypatch, tmp_path):
+    _fresh(monkeypatch)
+    from fatcosim.scenario.schema import load_scenario, scenario_from_dict, scenario_to_dict
+
+    d = scenario_to_dict(load_scenario(S40K))
+    table = tmp_path / "f.csv"
+    d["references"]["f_d"] = {"kind": "profile", "table_file": str(table)}
+    table.write_text("0, 1\n1, 2\n")
+    first = scenario_from_dict(d, source=tmp_path / "s.toml").references.f_d
+    table.write_text("0, 1\n1, 3\n")
+    second = scenario_from_dict(d, source=tmp_path / "s.toml").references.f_d
+    assert first.table == ((0.0, 1.0), (1.0, 2.0)) and second.table == ((0.0, 1.0), (1.0, 3.0))
+
+
+def test_a_memo_key_tells_the_toml_types_apart():
+    from fatcosim.scenario.schema import _frozen
+    assert len({_frozen({"a": 1}), _frozen({"a": 1.0}), _frozen({"a": True})}) == 3
+    assert _frozen({"t": [[0, 1.0]]}) == _frozen({"t": [[0, 1.0]]})

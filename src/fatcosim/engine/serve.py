@@ -109,13 +109,13 @@ class _PlantPool:
 
 def _serve_run(job: dict, out: int, pool: _PlantPool, ring) -> None:
     from ..plant.fmu import PlantError
-    from ..scenario.schema import scenario_from_dict
+    from ..scenario.schema import _from_own_dict
     from .master import run_stream
 
     try:
         _State.running, _State.interrupted = True, False
         try:
-            scenario = scenario_from_dict(job["scenario"], force=True)
+            scenario = _from_own_dict(job["scenario"], force=True)  # scenario_from_dict, no copy of the job
             path = Path(job["fmu"])
             plant = pool.get(scenario, path, job["digest"])
             _send(out, ["start", {"has_truth": len(plant.output_names) > 9, "fmi_version": plant.fmi_version,

@@ -252,12 +252,22 @@ def _check_number(ctx: _Ctx, key: str, v: Any, element: int | None = None,
         raise ctx.error(key, f"{where}must be finite, got {_show(x)}")
     if x != 0.0 and abs(x) < 2.2250738585072014e-308:
         raise ctx.error(key, f"{where}is a denormal number ({_show(x)}); use 0 or a normal value")
-    for op, lim, ok in (("> ", gt, lambda: x > gt), (">= ", ge, lambda: x >= ge),
-                        ("< ", lt, lambda: x < lt), ("<= ", le, lambda: x <= le)):
-        if lim is not None and not ok():
-            bound = int(lim) if float(lim).is_integer() and abs(lim) < 1e15 else float(lim)
-            raise ctx.error(key, f"{where}must be {op}{_show(bound)}, got {_show(x)}")
+    # the bounds in this order, each compared directly (no closures: this runs some 80 times
+    # for every scenario a plant child rebuilds, issue 24)
+    if gt is not None and not x > gt:
+        raise _bound_error(ctx, key, where, "> ", gt, x)
+    if ge is not None and not x >= ge:
+        raise _bound_error(ctx, key, where, ">= ", ge, x)
+    if lt is not None and not x < lt:
+        raise _bound_error(ctx, key, where, "< ", lt, x)
+    if le is not None and not x <= le:
+        raise _bound_error(ctx, key, where, "<= ", le, x)
     return x
+
+
+def _bound_error(ctx: _Ctx, key: str, where: str, op: str, lim: float, x: float) -> ScenarioError:
+    bound = int(lim) if float(lim).is_integer() and abs(lim) < 1e15 else float(lim)
+    return ctx.error(key, f"{where}must be {op}{_show(bound)}, got {_show(x)}")
 
 
 def _boolean(t: _Table, name: str, default: bool) -> bool:

@@ -153,12 +153,47 @@ def _chirp(t: _Table) -> Chirp | None:
                  c.number("t0", 0.0, ge=-MAX_TIME, le=MAX_TIME))
 
 
+def _frozen(v: Any) -> Any:
+    """A hashable image of a raw TOML value that tells apart what reads differently (each
+    scalar with its type: 1, 1.0 and true are three values here)."""
+    if isinstance(v, dict):
+        return ("{",) + tuple((k, _frozen(x)) for k, x in v.items())
+    if isinstance(v, list):
+        return ("[",) + tuple(_frozen(x) for x in v)
+    return (type(v), v)
+
+
+#: Profiles read from inline tables, by (environment, the table's frozen image): a tune's
+#: candidates and a plant child's runs rebuild the same five profiles for every run (issue 24).
+#: Only what was read without error is kept, and nothing that names a file.
+_PROFILES: dict = {}
+
+
 def _profile(parent: _Table, name: str, environment: bool) -> Profile | Quintic:
     """Read a profile (or, for references, a quintic) table."""
     key = parent.path(name)
     data = parent.raw(name)
     if not isinstance(data, dict):
         raise parent.ctx.error(key, f"expected a table, {_got(data)}")
+    memo = None
+    if "table_file" not in data:
+        try:
+            memo = (environment, _frozen(data))
+            hit = _PROFILES.get(memo)
+        except TypeError:  # pragma: no cover - a value TOML does not make
+            memo = hit = None
+        if hit is not None:
+            return hit
+    made = _read_profile(parent, name, environment, key, data)
+    if memo is not None:
+        if len(_PROFILES) > 256:
+            _PROFILES.clear()
+        _PROFILES[memo] = made
+    return made
+
+
+def _read_profile(parent: _Table, name: str, environment: bool, key: str, data: dict) -> Profile | Quintic:
+    """:func:`_profile` itself: the table read and checked (``key`` its dotted name)."""
     kinds = ("profile",) if environment else ("profile", "quintic")
     kind = _Table(parent.ctx, data, key, data.keys()).string("kind", "profile", kinds)
     if kind == "quintic":
@@ -462,8 +497,14 @@ def scenario_from_dict(data: Mapping[str, Any], source: str | Path | None = None
     ScenarioError
         The first problem found, as one line naming the file and the dotted key.
     """
+    return _from_own_dict(copy.deepcopy(dict(data)), source, overrides, force=force)
+
+
+def _from_own_dict(data: dict, source: str | Path | None = None, overrides: Iterable[str] = (), *,
+                   force: bool = False) -> Scenario:
+    """:func:`scenario_from_dict` of a dict the caller gives away (``--set`` overrides are applied
+    to it in place): no copy first. A plant child's job, fresh from its JSON, is one."""
     file = str(source) if source is not None else "<scenario>"
-    data = copy.deepcopy(dict(data))
     keys = apply_overrides(data, overrides, file)
     base = Path(source).resolve().parent if source is not None else None
     return _build(data, _Ctx(file, keys, base, force), Path(source) if source is not None else None)
