@@ -19,7 +19,9 @@ The five ratios of the issue and their goals:
 
 1. ``run``: ``fatcosim run 4.1_ke40k --set run.stop_time=1 --no-plots``, CPU, against an fmpy
    script that drives the same FMU for 1 s at 1 ms with a bare ``step_finished`` callback
-   (``fmpy.simulate_fmu(..., output=[], step_finished=...)``), goal <= 1.2;
+   (``fmpy.simulate_fmu(..., output=[], step_finished=...)``), goal <= 1.2; **1'** the same
+   against that script run with ``OPENBLAS_NUM_THREADS=1`` (and OMP, MKL), which ``fatcosim``
+   sets for itself before numpy's import (what that saving is worth to either side);
 2. ``plots``: the same run with its two figures (the default), CPU, against ``run`` without
    plots, goal <= 1.5;
 3. ``sweep2``: ``fatcosim sweep 4.1_ke40k --grid controller.k_f=30,40 --jobs 2``, wall, against
@@ -58,7 +60,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 S40 = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 S10 = ROOT / "scenarios" / "paper" / "4.1_ke10k.toml"
-BASE_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+#: What `fatcosim.cli.main` sets to 1 before numpy's import (kept out of every process's
+#: environment here, so that each command sets them, or not, itself).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+BASE_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE" and k not in BLAS_THREADS}
 
 
 def tree_env(src: Path) -> dict:
@@ -160,6 +165,9 @@ def main(argv=None) -> int:
         kinds = {}  # label -> (command maker, environment)
         if "run" in want:
             kinds["fmpy script"] = (lambda i: [sys.executable, str(tmp / "peer_fmpy.py"), fmpy_arg], ENV)
+            # the same script with the BLAS thread counts at 1, as `fatcosim` sets them for itself
+            kinds["fmpy script, 1 BLAS thread"] = (lambda i: [sys.executable, str(tmp / "peer_fmpy.py"), fmpy_arg],
+                                                   {**ENV, **{v: "1" for v in BLAS_THREADS}})
         if "sweep200" in want:
             kinds[f"fmpy + dask.bag, {a.sweep_runs} runs"] = (
                 lambda i: [sys.executable, str(tmp / "peer_bag.py"), bag_arg], ENV)
@@ -221,6 +229,8 @@ def main(argv=None) -> int:
         if "run" in want:
             ratio("1. run --no-plots CPU / fmpy script CPU", cpu[tag + "run --no-plots"], cpu["fmpy script"],
                   "<= 1.2")
+            ratio("1'. the same / fmpy script with 1 BLAS thread", cpu[tag + "run --no-plots"],
+                  cpu["fmpy script, 1 BLAS thread"], "")
         if "plots" in want:
             ratio("2. run with plots CPU / run --no-plots CPU", cpu[tag + "run with plots"],
                   cpu[tag + "run --no-plots"], "<= 1.5")
