@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 S40K = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
 
@@ -155,3 +157,33 @@ def test_a_memo_key_tells_the_toml_types_apart():
     from fatcosim.scenario.schema import _frozen
     assert len({_frozen({"a": 1}), _frozen({"a": 1.0}), _frozen({"a": True})}) == 3
     assert _frozen({"t": [[0, 1.0]]}) == _frozen({"t": [[0, 1.0]]})
+
+
+def test_a_reset_with_the_same_values_gives_what_a_fresh_check_gives(plant_fmu):
+    """`FMUPlant.reset` keeps its last parameter check for the next reset with the same values
+    (a tune's runs): the parameters sent, the notes and ``environment_sent`` are those of a
+    check made anew; another value (also -0.0 for 0.0, 1 for 1.0), or a bad one, is checked."""
+    from fatcosim.plant.environment import env_parameters
+    from fatcosim.plant.fmu import FMUPlant, PlantError
+    from fatcosim.scenario.schema import load_scenario
+
+    s = load_scenario(S40K, [f"plant.fmu='{plant_fmu}'"])
+    env = env_parameters(s)
+    plant = FMUPlant(plant_fmu, s.plant.parameters, environment=env)
+    try:
+        plant.initialize(0.0, 0.1)
+        fresh = (dict(plant.parameters), list(plant.notes), plant.environment_sent)
+        for _ in range(2):
+            plant.reset(s.plant.parameters, env)
+            assert (plant.parameters, plant.notes, plant.environment_sent) == fresh
+        name = next(k for k, v in env.items() if isinstance(v, float) and v == 0.0)
+        plant.reset(s.plant.parameters, {**env, name: -0.0})
+        assert str(plant.parameters[name]) == "-0.0"
+        plant.reset(s.plant.parameters, env)
+        assert str(plant.parameters[name]) == "0.0"
+        with pytest.raises(PlantError, match=name):
+            plant.reset(s.plant.parameters, {**env, name: "x"})
+        plant.reset(s.plant.parameters, env)
+        assert (plant.parameters, plant.notes, plant.environment_sent) == fresh
+    finally:
+        plant.close()

@@ -119,7 +119,8 @@ def fmu_facts(path: str | Path) -> tuple[str, bool]:
                 unloadable = any(n == "resources/slavemodule.txt" or n.startswith("resources/pythonfmu/")
                                  for n in names)
                 if not unloadable and "modelDescription.xml" in names:
-                    m = _GENERATION_TOOL.search(z.read("modelDescription.xml")[:4096])
+                    with z.open("modelDescription.xml") as md:  # its head only, not all of it inflated
+                        m = _GENERATION_TOOL.search(md.read(4096))
                     unloadable = bool(m and b"pythonfmu" in m.group(1).lower())
         except (zipfile.BadZipFile, OSError, KeyError):  # not an FMU: the child says so
             pass

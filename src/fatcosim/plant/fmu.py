@@ -320,7 +320,7 @@ class FMUPlant(ContractMapping):
         start afresh. Raises :class:`PlantError` for bad parameters or a failed reset."""
         self.log.clear()
         self.notes = []
-        params, problems = self._check_parameters(dict(parameters or {}), dict(environment or {}))
+        params, problems = self._reset_check(dict(parameters or {}), dict(environment or {}))
         if problems:
             raise PlantError(self.path, "does not meet the plant contract (docs/plant-interface.md): "
                              + "; ".join(problems), problems=problems)
@@ -332,6 +332,22 @@ class FMUPlant(ContractMapping):
             raise self._fail(exc) from None
         self.parameters = params
         self._initialized = False
+
+    def _reset_check(self, parameters: dict, environment: dict) -> tuple[dict, list[str]]:
+        """`_check_parameters` for :meth:`reset`, its outcome (and its notes and
+        ``environment_sent``) kept for the next reset with the same values of the same types:
+        a tune's runs differ in the controller only (issue 24)."""
+        items = [(k, v) for d in (parameters, environment) for k, v in d.items()]
+        if not all(type(v) in (bool, int, float, str) for _, v in items):  # a table value: checked every time
+            return self._check_parameters(parameters, environment)
+        key = (len(parameters), tuple((k, type(v), repr(v)) for k, v in items))  # repr: -0.0 is not 0.0
+        last = getattr(self, "_last_reset_check", None)
+        if last is None or last[0] != key:
+            params, problems = self._check_parameters(parameters, environment)
+            last = self._last_reset_check = (key, params, problems, self.environment_sent, list(self.notes))
+        self.environment_sent = last[3]
+        self.notes = list(last[4])
+        return dict(last[1]), list(last[2])
 
     def _init2(self, start_time: float, stop_time: float) -> None:
         self._instantiate2(FMU2Slave)
