@@ -281,11 +281,13 @@ class ChildRunner:
         self.ring = None  # the shared ring of rows (made with the first child)
         self.loaded: set[str] = set()  # digests of the FMUs the current child has loaded
         self.unloadable = False  # the current child has loaded an FMU that cannot be unloaded
+        self.forked = False  # the current child was forked from this process (not a new interpreter)
         with _RUNNERS_LOCK:
             _RUNNERS.add(self)
 
     # lifecycle
-    def _start(self) -> None:
+    def _start(self, fresh: bool = False) -> None:
+        """Start a child: forked where `can_fork` allows it, else (or with ``fresh``) a new interpreter."""
         if self._stderr is not None:  # the previous child's, read by now
             self._stderr.close()
         self._stderr = tempfile.TemporaryFile(prefix="fatcosim-child-")
@@ -293,7 +295,8 @@ class ChildRunner:
         if self.ring is None:
             from .ring import SampleRing
             self.ring = SampleRing()
-        if can_fork():
+        self.forked = not fresh and can_fork()
+        if self.forked:
             self.proc = _ForkedChild.start(self.ring.fd, self._stderr.fileno())
         else:
             self.proc = subprocess.Popen([sys.executable, "-m", "fatcosim.engine.child", str(self.ring.fd)],
@@ -409,11 +412,14 @@ class ChildRunner:
             digest, unloadable = fmu_facts(fmu)
         except OSError as exc:  # the child reports a missing FMU in its own words
             digest, unloadable = f"unreadable:{fmu}:{exc.errno}", False
-        if self.proc is not None and self._fresh_child_for(digest, unloadable):
+        # a Python-based FMU imports its slave module by name into the child's interpreter: a
+        # forked child would hand it a module of that name the parent had imported (the user's
+        # own, or the script a test built it from), so it always runs in a new interpreter
+        if self.proc is not None and (self._fresh_child_for(digest, unloadable) or (unloadable and self.forked)):
             self.close_child()
         if self.proc is None or self.proc.poll() is not None:
             self._kill()
-            self._start()
+            self._start(fresh=unloadable)
             begun = time.monotonic()  # the run's timeout counts from the child's being ready
         job = {"scenario": scenario_to_dict(scenario), "fmu": str(fmu), "digest": digest}
         start: dict = {}
@@ -443,7 +449,7 @@ class ChildRunner:
                 _write_frame(self.proc.stdin.fileno(), ["run", job])
             except OSError:  # the child died between runs
                 self._kill()
-                self._start()
+                self._start(fresh=unloadable)
                 _write_frame(self.proc.stdin.fileno(), ["run", job])
             self.loaded.add(digest)
             self.unloadable = self.unloadable or unloadable
