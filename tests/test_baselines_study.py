@@ -123,7 +123,7 @@ def test_small_study_end_to_end(tmp_path, plant_fmu, monkeypatch):
     monkeypatch.setattr(master, "resolve_fmu", lambda s: plant_fmu)
     out = tmp_path / "study"
     status = bl.run_study(BASE, out, blocks=["delay", "bias"])
-    assert status == 0
+    assert status.ok and status.finished == status.planned == 3 * 4 * 3 + 2 * 4
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is True and summary["runs"] == summary["planned"] == 3 * 4 * 3 + 2 * 4
     with open(out / "runs.csv") as fh:
@@ -155,7 +155,7 @@ def test_report_renders_the_baseline_comparison(tmp_path, plant_fmu):
 
     files = [BASE / "4.1_ke40k__fat.toml", BASE / "4.1_ke40k__adaptive_pid.toml"]
     out = tmp_path / "rep"
-    assert generate_report(files, out, jobs=1, fmu=plant_fmu) == 0
+    assert generate_report(files, out, jobs=1, fmu=plant_fmu).ok
     md = (out / "report.md").read_text()
     assert "## Baseline comparison" in md
     summary = json.loads((out / "summary.json").read_text())["scenarios"]
@@ -187,7 +187,8 @@ def test_interrupted_study_keeps_what_finished_and_says_incomplete(tmp_path, pla
     out = tmp_path / "study"
     # an old, complete summary of an earlier study (a folder fatcosim wrote: it may be replaced)
     OwnedFolder(out, "baselines").path("summary.json").write_text('{"complete": true}')
-    assert bl.run_study(BASE, out, blocks=["bias"]) == 130
+    stopped = bl.run_study(BASE, out, blocks=["bias"])
+    assert stopped.signum == signal.SIGINT and not stopped.complete and 4 <= stopped.finished < 8
     summary = json.loads((out / "summary.json").read_text())
     # the four outcomes before the Ctrl-C, and those the engine had finished by then: never all eight
     assert summary["complete"] is False and 4 <= summary["runs"] < 8 and summary["planned"] == 8

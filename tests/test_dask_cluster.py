@@ -76,7 +76,7 @@ def test_report_on_an_external_cluster(cluster, tmp_path, plant_fmu, fault_fmus)
                      + f"\n[plant]\nfmu = '{fault_fmus['segv']}'\n")
     out = tmp_path / "rep"
     status = generate_report([S40K, crash, S40K.with_name("4.1_ke10k.toml")], out, fmu=plant_fmu, scheduler=address)
-    assert status == 1
+    assert (status.complete, status.finished, status.failed) == (True, 3, 1)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["engine"] == {"engine": "dask", "scheduler": address, "workers": 2, "local_cluster": False}
     sc = summary["scenarios"]

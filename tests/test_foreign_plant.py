@@ -271,7 +271,7 @@ def test_report_verdict_carries_the_warning(py_plants, tmp_path):
         "stop_time = 0.6", "stop_time = 0.2")
     (tmp_path / "s.toml").write_text(text)
     # the wrong sign never touches the wall: not stable (implausible: no contact), exit 1 (issue 23)
-    assert generate_report([tmp_path / "s.toml"], tmp_path / "rep", 1, stream=io.StringIO()) == 1
+    assert generate_report([tmp_path / "s.toml"], tmp_path / "rep", 1, stream=io.StringIO()).failed == 1
     report = (tmp_path / "rep" / "report.md").read_text()
     row = next(line for line in report.splitlines() if line.startswith("| `4.1_ke40k_pythonfmu`"))
     assert "WARNING: f_e was negative in" in row and "factor = -1}" in row

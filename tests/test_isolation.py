@@ -114,7 +114,7 @@ def test_report_mixing_faulty_and_healthy_plants(tmp_path, fault_fmus, plant_fmu
     files = [_fault_file(tmp_path, k, fault_fmus[k]) for k in EXPECTED] + [S40K, S10K]
     out = tmp_path / "rep"
     status = generate_report(files, out, jobs=2, fmu=plant_fmu)
-    assert status == 1
+    assert status.complete and status.finished == 7 and status.failed == len(EXPECTED)
     err = capsys.readouterr().err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["engine"]["engine"] == "dask" and summary["engine"]["workers"] == 2

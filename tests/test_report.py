@@ -37,9 +37,9 @@ def _table_rows(md: str) -> dict[str, list[str]]:
     return rows
 
 
-def test_paper_folder_exit_0_and_files(paper_report):
+def test_paper_folder_ok_and_files(paper_report):
     out, status = paper_report
-    assert status == 0
+    assert status.ok and status.folder == out and status.finished == status.planned == 20
     for f in ("report.md", "report.html", "summary.json", "figures/figures.json"):
         assert (out / f).is_file(), f
     html = (out / "report.html").read_text()
@@ -152,7 +152,7 @@ def test_diverged_run_reported_without_numbers(tmp_path, plant_fmu, capsys):
     bad.write_text(text)
     out = tmp_path / "out"
     status = generate_report([bad, S40K], out, jobs=2, fmu=plant_fmu)
-    assert status == 1
+    assert (status.complete, status.finished, status.failed, status.signum) == (True, 2, 1, None)
     err = capsys.readouterr().err
     assert re.search(r"\[\d/2\] paper_gains_at_1ms: diverged at t = ", err)
     rows = _table_rows((out / "report.md").read_text())
@@ -170,7 +170,7 @@ def test_diverged_run_reported_without_numbers(tmp_path, plant_fmu, capsys):
     marked = tmp_path / "marked.toml"
     marked.write_text(text.replace('name = "paper_gains_at_1ms"',
                                    'name = "paper_gains_at_1ms"\nexpected_diverges = 1'))
-    assert generate_report([marked], tmp_path / "out2", jobs=1, fmu=plant_fmu) == 0
+    assert generate_report([marked], tmp_path / "out2", jobs=1, fmu=plant_fmu).ok
     rows = _table_rows((tmp_path / "out2" / "report.md").read_text())
     assert "meant to diverge" in rows["paper_gains_at_1ms"][-1]
 

@@ -24,6 +24,7 @@ from fatcosim.engine.results import read_csv
 from fatcosim.engine.tasks import Engine, RunSpec
 from fatcosim.scenario.overlay import get_value, overlay_sets, read_overlay, write_overlay
 from fatcosim.scenario.schema import ScenarioError, load_scenario
+from fatcosim.studies.driver import StudyInputError
 from fatcosim.studies.space import SpaceError, parse_grid, parse_range, unit_samples
 from fatcosim.studies.sweep import SweepError, plan_points, run_sweep, sweep_figure
 from fatcosim.studies.tune import PENALTY, run_tune, score
@@ -180,7 +181,7 @@ def test_sweep_end_to_end(tmp_path, plant_fmu, engine_kwargs):
     sets = [SHORT]
     rc = run_sweep([KE10, KE40], out, grids=["controller.k_f=20,30,100"], sets=sets, fmu=plant_fmu,
                    keep_traces=True, **engine_kwargs)
-    assert rc == 0
+    assert rc.ok and (rc.folder, rc.planned, rc.finished, rc.failed) == (out, 6, 6, 0)
     rows = list(csv.DictReader(open(out / "sweep.csv")))
     assert len(rows) == 6 and {r["scenario"] for r in rows} == {"4.1_ke10k", "4.1_ke40k"}
     assert all(r["status"] == "complete" for r in rows)
@@ -200,7 +201,7 @@ def test_sweep_two_axes_heat_map_and_failures(tmp_path, plant_fmu, engine_kwargs
     # K[0] = 4200 is the paper's gain at 1 ms: those members diverge, the sweep goes on
     rc = run_sweep([KE40], out, grids=["controller.k_f=30,100", "controller.K[0]=4.2,4200"], sets=[SHORT],
                    fmu=plant_fmu, **engine_kwargs)
-    assert rc == 1
+    assert (rc.complete, rc.finished, rc.failed, rc.lost, rc.signum) == (True, 4, 2, 0, None)
     rows = list(csv.DictReader(open(out / "sweep.csv")))
     st = {(r["controller.k_f"], r["controller.K[0]"]): r["status"] for r in rows}
     assert st[("30", "4.2")] == "complete" and st[("30", "4200")] == "diverged"
@@ -217,9 +218,10 @@ def test_sweep_two_axes_heat_map_and_failures(tmp_path, plant_fmu, engine_kwargs
     assert sorted(len(ax.lines[0].get_xdata()) for ax in fig.axes if ax.get_visible() and ax.lines) == [2, 2]
 
 
-def test_sweep_bad_point_is_exit_2_before_running(tmp_path, plant_fmu, capsys):
-    rc = run_sweep([KE10], tmp_path / "x", grids=["controller.k_f=30,-1"], fmu=plant_fmu)
-    assert rc == 2 and "point 1" in capsys.readouterr().err and not (tmp_path / "x").exists()
+def test_sweep_bad_point_is_refused_before_running(tmp_path, plant_fmu):
+    with pytest.raises(StudyInputError, match="point 1"):
+        run_sweep([KE10], tmp_path / "x", grids=["controller.k_f=30,-1"], fmu=plant_fmu)
+    assert not (tmp_path / "x").exists()
 
 
 def test_sweep_cli(tmp_path, plant_fmu):
@@ -256,7 +258,7 @@ def _tune(out, plant_fmu, engine_kwargs, **kw):
 
 def test_tune_end_to_end(tmp_path, plant_fmu, engine_kwargs):
     out = tmp_path / "t"
-    assert _tune(out, plant_fmu, engine_kwargs) == 0
+    assert _tune(out, plant_fmu, engine_kwargs).ok
     t = json.loads((out / "tune.json").read_text())
     hist = list(csv.DictReader(open(out / "history.csv")))
     assert len(hist) == 13 == t["evaluations"]  # the baseline + 3 generations of 4
@@ -285,7 +287,7 @@ def test_tune_failing_member_is_a_penalty(tmp_path, plant_fmu, engine_kwargs):
     # K[0] up to 4200 (the paper's gain, which diverges at 1 ms): some candidates fail
     rc = _tune(out, plant_fmu, engine_kwargs, params=["controller.K[0]=1:4200:log", "controller.k_f=10:300:log"],
                sigma0=0.5, budget=16)
-    assert rc == 0
+    assert rc.ok and rc.folder == out
     hist = list(csv.DictReader(open(out / "history.csv")))
     bad = [h for h in hist if h["status"] != "complete"]
     assert bad, "the range was meant to make some members diverge"
@@ -310,11 +312,12 @@ def test_tune_resume_after_interrupt_ends_where_an_uninterrupted_tune_does(tmp_p
         return real(self, specs, progress, batch, stop)
 
     monkeypatch.setattr(Engine, "run_many", flaky)
-    assert _tune(out, plant_fmu, engine_kwargs) == 130
+    stopped = _tune(out, plant_fmu, engine_kwargs)
+    assert stopped.signum == signal.SIGINT and not stopped.complete
     assert not (out / "tune.json").exists() and not (out / "best.toml").exists()
     assert len(list(csv.DictReader(open(out / "history.csv")))) == 5  # baseline + generation 1
     monkeypatch.setattr(Engine, "run_many", real)
-    assert run_tune(resume=out, **engine_kwargs) == 0
+    assert run_tune(resume=out, **engine_kwargs).ok
     assert (out / "history.csv").read_text() == (ref / "history.csv").read_text()
     assert (out / "best.toml").read_text() == (ref / "best.toml").read_text()
     t_out, t_ref = (json.loads((d / "tune.json").read_text()) for d in (out, ref))
@@ -325,16 +328,19 @@ def test_tune_resume_after_interrupt_ends_where_an_uninterrupted_tune_does(tmp_p
     c_out, c_ref = (json.loads((d / "checkpoint.json").read_text()) for d in (out, ref))
     assert c_out["history"] == c_ref["history"] and c_out["done"] and c_ref["done"]
     assert not (out / "checkpoint.pkl").exists()
-    assert run_tune(resume=out) == 0  # a complete tune: nothing to do
+    nothing = run_tune(resume=out)  # a complete tune: nothing to do
+    assert nothing.ok and nothing.folder is None
 
 
 def test_tune_input_errors(tmp_path, plant_fmu, capsys):
     two = ["controller.k_f=10:30"]
-    assert run_tune([KE10], tmp_path / "e", params=two + ["controller.nope=1:2"], fmu=plant_fmu) == 2
-    assert "controller.nope" in capsys.readouterr().err
-    assert run_tune([KE10], tmp_path / "e", params=two + ["controller.K=1:2"], fmu=plant_fmu) == 2
-    assert "KEY[0]" in capsys.readouterr().err
-    assert run_tune(resume=tmp_path / "nothing") == 2
+    with pytest.raises(StudyInputError, match=r"controller\.nope"):
+        run_tune([KE10], tmp_path / "e", params=two + ["controller.nope=1:2"], fmu=plant_fmu)
+    with pytest.raises(StudyInputError, match=r"KEY\[0\]"):
+        run_tune([KE10], tmp_path / "e", params=two + ["controller.K=1:2"], fmu=plant_fmu)
+    with pytest.raises(StudyInputError):
+        run_tune(resume=tmp_path / "nothing")
+    assert capsys.readouterr().err == ""  # the line is the CLI's to write
 
 
 def test_tune_cli_and_report_params(tmp_path, plant_fmu):
@@ -360,7 +366,7 @@ def test_fig4_as_one_sweep_equals_the_six_files(tmp_path, plant_fmu, engine_kwar
     out = tmp_path / "fig4"
     first = ROOT / "scenarios" / "paper" / "4.1.1_kg20k.toml"
     assert run_sweep([first], out, grids=["controller.k_e_guess=" + ",".join(map(str, guesses))], withs=withs,
-                     fmu=plant_fmu, **engine_kwargs) == 0
+                     fmu=plant_fmu, **engine_kwargs).ok
     rows = {int(float(r["controller.k_e_guess"])): r for r in csv.DictReader(open(out / "sweep.csv"))}
     for g in guesses:
         alone = _metrics_alone(ROOT / "scenarios" / "paper" / f"4.1.1_kg{g // 1000}k.toml", [f"plant.fmu={plant_fmu}"])
@@ -379,7 +385,8 @@ def test_sweep_interrupted_leaves_no_complete_looking_folder(tmp_path, plant_fmu
         yield from it
 
     monkeypatch.setattr(Engine, "run_many", interrupted)
-    assert run_sweep([KE10], out, grids=["controller.k_f=30,40,50"], sets=[SHORT], fmu=plant_fmu) == 130
+    stopped = run_sweep([KE10], out, grids=["controller.k_f=30,40,50"], sets=[SHORT], fmu=plant_fmu)
+    assert stopped.signum == signal.SIGINT and not stopped.complete and 1 <= stopped.finished <= 3
     assert not (out / "sweep.csv").exists() and not (out / "sweep.json").exists()
     # the first row, and those the engine had finished or interrupted by then (never a run started later)
     rows = list(csv.DictReader(open(out / "sweep.partial.csv")))
@@ -389,5 +396,5 @@ def test_sweep_interrupted_leaves_no_complete_looking_folder(tmp_path, plant_fmu
     assert set(statuses) <= {"complete", "interrupted"}, rows
     # a new sweep into the same folder replaces the old one's files whole
     monkeypatch.setattr(Engine, "run_many", real)
-    assert run_sweep([KE10], out, grids=["controller.k_f=30"], sets=[SHORT], fmu=plant_fmu) == 0
+    assert run_sweep([KE10], out, grids=["controller.k_f=30"], sets=[SHORT], fmu=plant_fmu).ok
     assert not (out / "sweep.partial.csv").exists() and (out / "sweep.json").exists()

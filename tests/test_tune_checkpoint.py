@@ -21,6 +21,7 @@ import pytest
 from fatcosim.cli import main
 from fatcosim.engine.tasks import Engine
 from fatcosim.studies import tune as tune_mod
+from fatcosim.studies.driver import StudyInputError
 from fatcosim.studies.tune import run_tune
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +54,8 @@ def interrupted(tmp_path_factory, plant_fmu):
     mp = pytest.MonkeyPatch()
     mp.setattr(Engine, "run_many", flaky)
     try:
-        assert run_tune([scen], out, fmu=plant_fmu, **ARGS) == 130
+        stopped = run_tune([scen], out, fmu=plant_fmu, **ARGS)
+        assert stopped.signum == signal.SIGINT and not stopped.complete
     finally:
         mp.undo()
     return out, scen
@@ -81,7 +83,7 @@ def _edit(out: Path, change, rehash=True) -> None:
 
 def _refused(out: Path, capsys, expect: str) -> None:
     before = _snapshot(out)
-    assert run_tune(resume=out, jobs=1) == 2
+    assert main(["tune", "--resume", str(out), "--jobs", "1"]) == 2  # the user's one line: the CLI's
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert str(out / "checkpoint.json") in err and expect in err, err
@@ -111,9 +113,10 @@ def test_a_crafted_pickle_is_never_loaded(tmp_path, capsys):
     (out / "checkpoint.pkl").write_bytes(pickle.dumps({"version": 1, "x": Evil()}))
     (out / "history.csv").write_text("evaluation\n")
     before = _snapshot(out)
-    assert run_tune(resume=out) == 2
-    err = capsys.readouterr().err.strip()
-    assert not sentinel.exists()
+    with pytest.raises(StudyInputError) as exc:
+        run_tune(resume=out)
+    err = f"error: {exc.value}"
+    assert capsys.readouterr().err == "" and not sentinel.exists()
     assert len(err.splitlines()) == 1 and "checkpoint.pkl" in err and "not loaded" in err, err
     assert _snapshot(out) == before
     assert main(["tune", "--resume", str(out)]) == 2
@@ -128,7 +131,7 @@ def test_a_crafted_pickle_beside_a_good_checkpoint_is_ignored(interrupted, tmp_p
         def __reduce__(self):
             return (os.system, (f"touch {sentinel}",))
     (out / "checkpoint.pkl").write_bytes(pickle.dumps(Evil()))
-    assert run_tune(resume=out, jobs=1) == 0
+    assert run_tune(resume=out, jobs=1).ok
     assert not sentinel.exists() and (out / "checkpoint.pkl").exists()
     assert json.loads((out / "tune.json").read_text())["complete"]
 
@@ -199,7 +202,7 @@ def test_a_crafted_structure_is_one_line_never_a_traceback(interrupted, tmp_path
     out = _copy(interrupted, tmp_path)
     _edit(out, change)
     before = _snapshot(out)
-    assert run_tune(resume=out, jobs=1) == 2
+    assert main(["tune", "--resume", str(out), "--jobs", "1"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
     assert _snapshot(out) == before
@@ -209,6 +212,6 @@ def test_deeply_nested_json_is_refused(tmp_path, capsys):
     out = tmp_path / "deep"
     out.mkdir()
     (out / "checkpoint.json").write_text("[" * 100000 + "]" * 100000)
-    assert run_tune(resume=out) == 2
+    assert main(["tune", "--resume", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "unreadable checkpoint" in err, err

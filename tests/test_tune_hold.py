@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from fatcosim.engine.tasks import Engine, RunSpec
+from fatcosim.studies.driver import StudyInputError
 from fatcosim.scenario.overlay import format_set, overlay_sets
 from fatcosim.scenario.schema import load_scenario
 from fatcosim.studies.tune import (PENALTY, TuneError, hold_horizon, hold_metrics, parse_perturb, run_tune,
@@ -96,8 +97,8 @@ def test_perturbations_scale_the_whole_profile_and_name_bad_values():
 
 def test_a_set_that_diverges_after_the_window_is_rejected_by_the_hold(tmp_path):
     common = dict(params=CORNER, budget=8, popsize=4, seed=1, sets=WINDOW_ONLY, **INLINE)
-    assert run_tune([CASE1], tmp_path / "old", hold=0, **common) == 0
-    assert run_tune([CASE1], tmp_path / "new", hold=3.0, **common) == 0
+    assert run_tune([CASE1], tmp_path / "old", hold=0, **common).ok
+    assert run_tune([CASE1], tmp_path / "new", hold=3.0, **common).ok
     old, new = (json.loads((tmp_path / d / "tune.json").read_text()) for d in ("old", "new"))
     # the window-only best: better in the window than the held best, and it diverges by 3 s
     m_old, _ = _direct(CASE1, WINDOW_ONLY + ["run.stop_time=3.0"] + overlay_sets(tmp_path / "old" / "best.toml"))
@@ -118,11 +119,13 @@ def test_a_set_that_diverges_after_the_window_is_rejected_by_the_hold(tmp_path):
 def test_verify_reports_the_figures_of_direct_runs(tmp_path, capsys):
     out = tmp_path / "t"
     assert run_tune([CASE1], out, params=CORNER, budget=4, popsize=4, seed=2, hold=1.5, sets=WINDOW_ONLY,
-                    **INLINE) == 0
+                    **INLINE).ok
     capsys.readouterr()
-    assert run_verify(out, hold=3.0, perturb=["environment.k_e=x0.8,x1.2"], **INLINE) in (0, 1)
+    verified = run_verify(out, hold=3.0, perturb=["environment.k_e=x0.8,x1.2"], **INLINE)
     lines = capsys.readouterr().err.strip().splitlines()
     v = json.loads((out / "tune.json").read_text())["verify"]
+    assert (verified.folder, verified.finished, verified.signum) == (out, 3, None) and verified.complete
+    assert verified.failed == sum(r["status"] != "complete" for r in v["rows"])
     best = overlay_sets(out / "best.toml")
     assert [r["condition"] for r in v["rows"]] == ["as given", "environment.k_e=x0.8", "environment.k_e=x1.2"]
     for r, extra in zip(v["rows"], ([], ["environment.k_e.offset=20000.0", "environment.k_e.amplitude=8000.0"],
@@ -147,7 +150,7 @@ def test_resume_with_hold_and_perturb_ends_where_an_uninterrupted_tune_does(tmp_
     args = dict(params=["controller.k_f=10:300:log", "controller.adaptation.Q1=1:300:log"], budget=8, popsize=4,
                 seed=3, sets=["run.stop_time=0.25"], hold=0.6, perturb=["environment.k_e=x1.2"], **INLINE)
     ref, out = tmp_path / "ref", tmp_path / "int"
-    assert run_tune([KE10], ref, **args) == 0
+    assert run_tune([KE10], ref, **args).ok
     real, calls = Engine.run_many, {"n": 0}
 
     def flaky(self, specs, progress=None, batch=None, stop=None):
@@ -156,17 +159,20 @@ def test_resume_with_hold_and_perturb_ends_where_an_uninterrupted_tune_does(tmp_
             os.kill(os.getpid(), signal.SIGINT)
         return real(self, specs, progress, batch, stop)
     monkeypatch.setattr(Engine, "run_many", flaky)
-    assert run_tune([KE10], out, **args) == 130
+    assert run_tune([KE10], out, **args).signum == signal.SIGINT
     monkeypatch.setattr(Engine, "run_many", real)
     capsys.readouterr()
     # a resume with another hold or perturbation is refused, one line, nothing changed
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert run_tune(resume=out, hold=1.0, **INLINE) == 2
-    assert run_tune(resume=out, perturb=["environment.k_e=x0.8"], **INLINE) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = []
+    for change in (dict(hold=1.0), dict(perturb=["environment.k_e=x0.8"])):
+        with pytest.raises(StudyInputError) as exc:
+            run_tune(resume=out, **change, **INLINE)
+        err.append(str(exc.value))
+    assert capsys.readouterr().err == ""
     assert len(err) == 2 and all("checkpoint.json" in e and "--hold" in e or "--perturb" in e for e in err)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    assert run_tune(resume=out, **INLINE) == 0
+    assert run_tune(resume=out, **INLINE).ok
     assert (out / "history.csv").read_text() == (ref / "history.csv").read_text()
     assert (out / "best.toml").read_text() == (ref / "best.toml").read_text()
     c = json.loads((out / "checkpoint.json").read_text())

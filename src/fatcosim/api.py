@@ -223,18 +223,21 @@ def _run_to_folder(s, fmu: Path, out: Path, plots: bool) -> SimulationResult:
 
     done: list = []
     messages = io.StringIO()
+    from .outcome import InputError, WriteFailed
     from .studies.plots import run_figures
 
-    status = run_batch([s], [fmu], out, plots=run_figures if plots else None, report=lambda m, folder: done.append((m, folder)),
-                       stream=messages)
+    try:
+        outcome = run_batch([s], [fmu], out, plots=run_figures if plots else None,
+                            report=lambda m, folder: done.append((m, folder)), stream=messages)
+    except InputError as exc:  # the statuses `fatcosim run` exits with in the same case
+        raise SimulationError(" ".join(str(exc).split()), 2) from None
+    except WriteFailed as exc:
+        raise SimulationError(" ".join(str(exc).split()).removeprefix("error: "), 1) from None
+    if outcome.signum is not None:  # the run (if it started) was saved, marked interrupted
+        raise _stopped(outcome.signum)
     if not done:
-        text = " ".join(messages.getvalue().split()).removeprefix("error: ")
-        if status >= 128:
-            raise _stopped(status - 128)
-        raise SimulationError(text or f"{out}: the run was not written", status)
+        raise SimulationError(f"{out}: the run was not written", 1)
     metrics, folder = done[0]
-    if status >= 128:  # the run was saved, marked interrupted
-        raise _stopped(status - 128)
     columns = read_csv(folder / "result.csv")
     # the figures' notes (plot_error) and the units map are in the file, not in the dict given
     import json

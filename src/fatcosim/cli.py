@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .cli_parser import HELP_WIDTH, _wrap_all  # noqa: F401  (HELP_WIDTH: for the tests)
 from .exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
+from .outcome import BuildFailed, CommandError, Outcome, WriteFailed
 
 __all__ = ["main"]
 
@@ -185,8 +186,8 @@ def _cmd_run(args) -> int:
     run_figures = None
     if not args.no_plots:  # matplotlib's import (about 1 s of CPU) only for a run with figures
         from .studies.plots import run_figures
-    return run_batch(scenarios, fmus, args.out, plots=run_figures,
-                     progress=None if args.quiet else ProgressPrinter, report=report)
+    return _status(run_batch(scenarios, fmus, args.out, plots=run_figures,
+                             progress=None if args.quiet else ProgressPrinter, report=report))
 
 
 def _cmd_inspect(args) -> int:
@@ -267,6 +268,29 @@ class _BadInput(Exception):
     returns EXIT_INPUT."""
 
 
+def _status(outcome: Outcome) -> int:
+    """The exit status of a command's outcome: 128 + the signal's number after SIGINT / SIGTERM
+    (130 / 143); 1 when a run failed or was lost or the result is incomplete; else 0."""
+    if outcome.signum is not None:
+        from .engine.interrupt import exit_status
+        return exit_status(outcome.signum)
+    return EXIT_OK if outcome.ok else EXIT_FAILED
+
+
+def _error_status(exc: CommandError) -> int:
+    """The exit status of a command's typed error, its one line written first (a failed build's
+    is written already): 2 bad input, 3 build failed, 1 a failed write; 130 / 143 when a signal
+    came before it."""
+    if isinstance(exc, WriteFailed):
+        print(exc, file=sys.stderr)
+    elif not isinstance(exc, BuildFailed):
+        print(f"error: {exc}", file=sys.stderr)
+    if exc.signum is not None:
+        from .engine.interrupt import exit_status
+        return exit_status(exc.signum)
+    return EXIT_BUILD if isinstance(exc, BuildFailed) else EXIT_FAILED if isinstance(exc, WriteFailed) else EXIT_INPUT
+
+
 def _param_sets(args) -> list[str]:
     """The overrides of ``--params FILE.toml`` (first) and ``--set`` (after, so they win);
     :class:`_BadInput` for an overlay file that cannot be read."""
@@ -287,8 +311,8 @@ def _param_sets(args) -> list[str]:
 def _cmd_report(args) -> int:
     from .studies.report import generate_report
     sets = _param_sets(args)
-    return generate_report(args.scenario, args.out, args.jobs, sets=sets, scheduler=args.scheduler,
-                           force=args.force)
+    return _status(generate_report(args.scenario, args.out, args.jobs, sets=sets, scheduler=args.scheduler,
+                                   force=args.force))
 
 
 def _cmd_sweep(args) -> int:
@@ -303,29 +327,29 @@ def _cmd_sweep(args) -> int:
                 print(f"error: --with {text!r}: must follow a --grid", file=sys.stderr)
                 return EXIT_INPUT
             withs.append((len(grids) - 1, text))
-    return run_sweep(args.scenario, args.out, grids=grids, withs=withs, randoms=args.random or (),
-                     samples=args.samples, seed=args.seed, method=args.method, sets=sets, jobs=args.jobs,
-                     scheduler=args.scheduler, keep_traces=args.keep_traces, member_plots=args.member_plots,
-                     command=" ".join(["fatcosim"] + sys.argv[1:]), max_points=args.max_points)
+    return _status(run_sweep(args.scenario, args.out, grids=grids, withs=withs, randoms=args.random or (),
+                             samples=args.samples, seed=args.seed, method=args.method, sets=sets, jobs=args.jobs,
+                             scheduler=args.scheduler, keep_traces=args.keep_traces, member_plots=args.member_plots,
+                             command=" ".join(["fatcosim"] + sys.argv[1:]), max_points=args.max_points))
 
 
 def _cmd_tune(args) -> int:
     from .studies.tune import run_tune, run_verify
     if args.verify is not None:
-        return run_verify(args.verify, hold=args.hold, perturb=args.perturb, jobs=args.jobs,
-                          scheduler=args.scheduler)
+        return _status(run_verify(args.verify, hold=args.hold, perturb=args.perturb, jobs=args.jobs,
+                                  scheduler=args.scheduler))
     sets = _param_sets(args)
-    return run_tune(args.scenario, args.out, params=args.param or (), objective=args.objective,
-                    ey_weight=args.ey_weight, budget=args.budget, seed=args.seed, popsize=args.popsize,
-                    sigma0=args.sigma0, sets=sets, jobs=args.jobs, scheduler=args.scheduler,
-                    resume=args.resume, command=" ".join(["fatcosim"] + sys.argv[1:]), hold=args.hold,
-                    perturb=args.perturb)
+    return _status(run_tune(args.scenario, args.out, params=args.param or (), objective=args.objective,
+                            ey_weight=args.ey_weight, budget=args.budget, seed=args.seed, popsize=args.popsize,
+                            sigma0=args.sigma0, sets=sets, jobs=args.jobs, scheduler=args.scheduler,
+                            resume=args.resume, command=" ".join(["fatcosim"] + sys.argv[1:]), hold=args.hold,
+                            perturb=args.perturb))
 
 
 def _cmd_baselines(args) -> int:
     from .studies.baselines import run_study
-    return run_study(args.directory, args.out, blocks=args.only, seeds=args.seeds, jobs=args.jobs,
-                     scheduler=args.scheduler)
+    return _status(run_study(args.directory, args.out, blocks=args.only, seeds=args.seeds, jobs=args.jobs,
+                             scheduler=args.scheduler))
 
 
 def _cmd_compare(args) -> int:
@@ -384,6 +408,8 @@ def main(argv: list[str] | None = None) -> int:
     except _BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except CommandError as exc:  # a study's or a run's typed error (fatcosim.outcome)
+        return _error_status(exc)
     except Stopped as exc:
         print(f"{exc}: stopped before any run started", file=sys.stderr)
         return exit_status(exc.signum)

@@ -15,10 +15,10 @@ import sys
 from pathlib import Path
 from typing import Callable, TextIO
 
-from ..exits import EXIT_FAILED, EXIT_INPUT, EXIT_OK
+from ..outcome import InputError, Outcome, WriteFailed
 from .child import ChildRunner, run_isolated
 from .csvout import open_csv
-from .interrupt import StopSignals, exit_status
+from .interrupt import StopSignals
 from .outdir import OutputLock, StagedDir, check_output_root, remove_stale, write_failure
 from .results import finish_run
 from .stream import Recorder
@@ -65,15 +65,26 @@ def check_plants(scenarios, fmus) -> str | None:
 
 def run_batch(scenarios, fmus, out: str | Path, *, plots: Callable | None = None,
               progress: Callable[[str], Callable[[int, int], None] | None] | None = None,
-              report: Callable[[dict, Path], None] | None = None, stream: TextIO | None = None) -> int:
+              report: Callable[[dict, Path], None] | None = None, stream: TextIO | None = None) -> Outcome:
     """Run ``scenarios`` (with their plant FMU paths ``fmus``) into ``out/<name>/``.
 
     ``plots`` draws each run's figures (`fatcosim.studies.plots.run_figures`; None: none, as
     ``--no-plots``). ``progress(name)`` gives the progress callback of a run (or None); ``report(metrics,
-    folder)`` is called after each run. Returns the exit status: 0 every run complete,
-    1 some run diverged, crashed, timed out or failed, 2 the output location is unusable
-    (nothing ran), 130 / 143 stopped by SIGINT / SIGTERM (the run in progress saved and
-    marked interrupted, no further run started).
+    folder)`` is called after each run.
+
+    Returns
+    -------
+    Outcome
+        ``failed`` the runs that diverged, crashed, timed out or failed; ``signum`` after
+        SIGINT / SIGTERM (the run in progress saved and marked interrupted, no further run
+        started, ``complete`` False).
+
+    Raises
+    ------
+    InputError
+        The output location is unusable (nothing ran), or the folder in the way changed during a run.
+    WriteFailed
+        Writing failed (a full disk): its one line; nothing half-written stays.
     """
     stream = stream or sys.stderr
     from .outdir import OutputError
@@ -83,9 +94,8 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: Callable | None = None
         check_output_root(out, [s.name for s in scenarios])
         lock = OutputLock(out / LOCK_NAME, str(out)).__enter__()
     except OutputError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    status = EXIT_OK
+        raise InputError(str(exc)) from None
+    done = Outcome(out, planned=len(scenarios))
     try:
         remove_stale(out)
         with ChildRunner() as runner, StopSignals(on_stop=lambda sig: runner.interrupt()) as stop:
@@ -95,8 +105,7 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: Callable | None = None
                 try:
                     staged = StagedDir(out, scenario.name, "run")
                 except OSError as exc:
-                    print(write_failure(str(out), exc, "no further scenario run"), file=stream)
-                    return EXIT_FAILED
+                    raise WriteFailed(write_failure(str(out), exc, "no further scenario run")) from None
                 try:
                     with open_csv(staged.path / "result.csv") as csv:
                         rec = Recorder(scenario, csv=csv)
@@ -108,21 +117,20 @@ def run_batch(scenarios, fmus, out: str | Path, *, plots: Callable | None = None
                     finish_run(staged.path, scenario, metrics, log, plots=plots)
                     folder = staged.commit()
                 except OutputError as exc:  # the folder in the way changed during the run
-                    print(f"error: {exc}", file=stream)
-                    return EXIT_INPUT
+                    raise InputError(str(exc)) from None
                 except OSError as exc:  # a full disk, a folder removed under us: nothing half-written stays
-                    print(write_failure(scenario.name, exc, "nothing of this run is kept"), file=stream)
-                    return EXIT_FAILED
+                    raise WriteFailed(write_failure(scenario.name, exc, "nothing of this run is kept")) from None
                 finally:
                     staged.discard()
+                done.finished += 1
                 if report is not None:
                     report(metrics, folder)
                 if run_status != "complete" or not metrics.get("stable"):  # not bounded and plausible
-                    status = EXIT_FAILED
+                    done.failed += 1
             if stop.signum is not None:
                 print(f"{stop.name}: the samples up to the interruption are saved and marked interrupted; "
                       "no further scenario run", file=stream)
-                return exit_status(stop.signum)
+                done.signum, done.complete = stop.signum, False
     finally:
         lock.__exit__(None, None, None)
-    return status
+    return done

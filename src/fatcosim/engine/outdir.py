@@ -402,24 +402,18 @@ class StagedDir:
             self.done = True
 
 
-def run_locked(out: str | Path, stream, body) -> int:
-    """``body()``'s exit status, run while this process holds the lock of the study folder
-    ``out`` (``.NAME.lock`` beside it, as a report's): a second sweep, tune or baselines
-    into the same folder is refused with one line on ``stream`` (default stderr) and 2,
-    before anything is checked or run. The lock goes when ``body`` returns or raises (or with
-    the process, also on ``kill -9``); the lock file stays."""
-    import sys
-
+def run_locked(out: str | Path, body):
+    """``body()``'s result, got while this process holds the lock of the study folder ``out``
+    (``.NAME.lock`` beside it, as a report's): a second sweep, tune or baselines into the same
+    folder is refused with :class:`OutputError` (one line), before anything is checked or run.
+    The lock goes when ``body`` returns or raises (or with the process, also on ``kill -9``);
+    the lock file stays."""
     out = Path(out)
     try:
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"{out.parent}: cannot make the folder: {exc.strerror or exc}") from None
-        lock = OutputLock(out.parent / f".{out.name}.lock", str(out)).__enter__()
-    except OutputError as exc:
-        print(f"error: {exc}", file=stream or sys.stderr)
-        return 2
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{out.parent}: cannot make the folder: {exc.strerror or exc}") from None
+    lock = OutputLock(out.parent / f".{out.name}.lock", str(out)).__enter__()
     try:
         return body()
     finally:

@@ -36,8 +36,7 @@ import numpy as np
 
 from ..atomic import write_atomic
 from ..control.control_law import jacobian
-from ..exits import EXIT_FAILED, EXIT_OK
-from .driver import Study, StudyInputError
+from .driver import Outcome, Study, StudyInputError
 
 __all__ = ["Block", "Variant", "STUDY", "SIGMAS", "LAW_LABELS", "plan", "run_metrics", "aggregate",
            "run_study", "noise_figure", "delay_figure", "baseline_section", "fx_from_torques"]
@@ -491,16 +490,17 @@ def _load_base(directory: Path, case: str, law: str):
 
 def run_study(directory: str | Path = DEFAULT_DIR, out: str | Path = "baselines", *, blocks=None,
               seeds: int | None = None, jobs: int | None = None, scheduler: str | None = None,
-              stream: TextIO | None = None) -> int:
+              stream: TextIO | None = None) -> Outcome:
     """Run the study and write OUT/ on the study driver (`fatcosim.studies.driver.drive`);
     ``blocks``: names of :data:`STUDY` to run (default all); ``seeds`` replicates per setting.
 
-    Returns 0 when every run came back (diverged runs are results, not failures), 1 when some
-    run failed or was lost (``summary.json`` says ``"complete": false``) or writing failed (a full
-    disk: one line, no summary.json), 2 for bad input or an ``out`` fatcosim may not replace (it
-    must be absent, empty or a baselines folder it wrote, every file listed in its marker),
-    130 / 143 when stopped by SIGINT / SIGTERM (`fatcosim.engine.interrupt.StopSignals`, recorded
-    from the start: the runs in progress end ``interrupted``, what finished is written).
+    Returns the `Outcome`: ``failed`` the runs that failed or were lost (diverged runs are
+    results, not failures), ``complete`` as ``summary.json`` says, ``signum`` after SIGINT /
+    SIGTERM (`fatcosim.engine.interrupt.StopSignals`, recorded from the start: the runs in
+    progress end ``interrupted``, what finished is written). Raises `StudyInputError` for bad
+    input or an ``out`` fatcosim may not replace (it must be absent, empty or a baselines folder
+    it wrote, every file listed in its marker), `WriteFailed` when writing failed (a full disk:
+    one line, no summary.json).
     """
     from .driver import drive
     return drive(_BaselineStudy(Path(directory), Path(out), blocks, seeds), out, jobs=jobs,
@@ -577,7 +577,7 @@ class _BaselineStudy(Study):
     def write_failed(self) -> None:
         (self.out / "summary.json.tmp").unlink(missing_ok=True)
 
-    def finish(self, done, stream) -> int:
+    def finish(self, done, stream) -> Outcome:
         out, rows, stop, t0, info = self.out, self.rows, done.stop, self.t0, done.engine_info
         if done.interrupted:
             print(f"{stop.name}: writing what the {len(rows)} finished runs give", file=stream)
@@ -608,7 +608,7 @@ class _BaselineStudy(Study):
                      out / "summary.json.tmp")
         print(f"wrote {out}/baselines.md, {len(figures)} figures, runs.csv ({len(rows)} runs, {n_failed} failed)",
               file=stream)
-        return stop.exit_status or (EXIT_FAILED if n_failed else EXIT_OK)
+        return Outcome(out, self.n_specs, len(rows), n_failed, done.n_lost, complete=summary["complete"])
 
 
 # --------------------------------------------------------------------------- report section

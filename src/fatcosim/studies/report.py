@@ -17,13 +17,11 @@ import datetime as _dt
 import json
 import os
 import re
-import sys
 import time
 from pathlib import Path
 from typing import TextIO
 
-from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
-from .driver import BuildFailed, StudyInputError
+from .driver import BuildFailed, Outcome, Study, StudyInputError
 from .figures import FIGURE_ROWS, STOPPED_FIGURE_ROWS, FigureSpec, _render_figures, make_figure, plan_figures
 from .page import _versions, _write_report, markdown_to_html
 from .verdicts import AGREE_TOL, _num, _regime, claim_bound, diffs, meant_to_diverge, verdict
@@ -186,132 +184,107 @@ def _checked_inputs(paths, fmu, sets, force: bool, stream):
 
 def generate_report(paths=None, out: str | Path = "report", jobs: int | None = None, *,
                     fmu: str | Path | None = None, stream: TextIO | None = None, sets=(),
-                    scheduler: str | None = None, force: bool = False) -> int:
+                    scheduler: str | None = None, force: bool = False) -> Outcome:
     """Run the scenarios of ``paths`` (files or directories; default ``scenarios/paper/``)
-    on the execution engine and write the report in ``out``.
+    on the execution engine and write the report in ``out``, on the study driver
+    (`fatcosim.studies.driver.drive`, a staged study).
 
     The runs go to `fatcosim.engine.tasks.Engine`: a local Dask cluster of ``jobs`` worker
-    processes (default ``os.cpu_count()``), or the existing cluster at ``scheduler``
-    (default ``$FATCOSIM_SCHEDULER``). Each run's plant runs in a child process of its
-    worker: a plant that crashes, hangs or exits costs only its own run, which is
-    reported with its status. The report folder is written under a temporary name and
+    processes (default ``os.cpu_count()``, at most one per scenario), or the existing cluster
+    at ``scheduler`` (default ``$FATCOSIM_SCHEDULER``). Each run's plant runs in a child
+    process of its worker: a plant that crashes, hangs or exits costs only its own run, which
+    is reported with its status. The report folder is written under a temporary name and
     replaces ``out`` whole when done, only when ``out`` is absent, empty or a report folder
     fatcosim wrote with every file listed in its marker; a lock stops a second report into
     the same ``out``.
 
     ``force`` accepts scenarios of more than 10,000,000 steps (``--force``).
     ``fmu`` replaces the default plant FMU for scenarios without ``plant.fmu`` (default:
-    ``fmus/FingerPlant.fmu``, built once here if missing or stale). Progress and errors go
-    to ``stream`` (default stderr). ``sets`` are ``--set`` overrides (e.g. from
-    ``--params``) applied to every scenario.
+    ``fmus/FingerPlant.fmu``, built once here if missing or stale). Progress goes to
+    ``stream`` (default stderr). ``sets`` are ``--set`` overrides (e.g. from ``--params``)
+    applied to every scenario.
 
     Returns
     -------
-    int
-        0 all runs ran to the end (or stopped where ``expected_diverges = 1``); 1 some run
-        stopped early, crashed, timed out or failed (the report is still written), or writing
-        failed (a full disk: one line, nothing of the new report kept); 2 bad input or an
-        output folder fatcosim may not replace (one line on ``stream``, nothing run); 3 building the plant FMU failed;
-        130 / 143 stopped by SIGINT / SIGTERM (a report of what finished, marked interrupted).
-    """
-    from ..engine.interrupt import StopSignals, exit_status
-    from ..engine.outdir import OutputError, OutputLock, StagedDir, remove_stale, write_failure
+    Outcome
+        ``failed`` the runs that stopped early, crashed, timed out or failed (the report is
+        still written; a run that stopped where ``expected_diverges = 1`` is not counted);
+        ``signum`` after SIGINT / SIGTERM (a report of what finished, marked interrupted,
+        ``complete`` False, as with lost runs).
 
-    stream = stream or sys.stderr
+    Raises
+    ------
+    StudyInputError
+        Bad input or an output folder fatcosim may not replace (nothing run).
+    BuildFailed
+        Building the plant FMU failed.
+    WriteFailed
+        Writing failed (a full disk: one line, nothing of the new report kept).
+    """
+    from .driver import drive
+
     t_start = time.perf_counter()
     started = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     paths = list(paths) if paths else [DEFAULT_SCENARIOS]
-    try:
-        files, scenarios, run_scenarios, default_fmu = _checked_inputs(paths, fmu, sets, force, stream)
-    except StudyInputError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    except BuildFailed:
-        return EXIT_BUILD
-    out = Path(out)
-    try:
-        _check_report_out(out)
-        lock = OutputLock(out.parent / f".{out.name}.lock", str(out)).__enter__()
-    except OutputError as exc:
-        print(f"error: {exc}", file=stream)
-        return EXIT_INPUT
-    try:
-        remove_stale(out.parent, out.name + ".")  # what a killed report into OUT left
-        staged = None
-        # from the first run to the report's commit a signal is recorded, never fatal: what had
-        # finished is written, however late it comes
-        stop = StopSignals()
-        try:
-            staged = StagedDir(out.parent, out.name, "report")
-            with stop:
-                run = _ReportRun(staged.path, files, scenarios, default_fmu, paths, started, t_start, stream, stop)
-                status = run.run(run_scenarios, jobs, scheduler)
-                if status == EXIT_INPUT or not (staged.path / "summary.json").is_file():
-                    return status  # nothing ran: the previous report (if any) stays
-                staged.commit()
-            if stop.signum is not None and status < 128:  # it came while the report was written
-                print(f"{stop.name}: came while the report was written; every run is in it", file=stream)
-                status = exit_status(stop.signum)
-        except OutputError as exc:  # the folder in the way changed during the runs
-            print(f"error: {exc}", file=stream)
-            return EXIT_INPUT
-        except OSError as exc:  # a full disk, a folder removed under us: no report that looks complete
-            print(write_failure(str(out), exc, "nothing of this report is kept" + (
-                "; the earlier report there is untouched" if out.is_dir() else "")), file=stream)
-            return EXIT_FAILED
-        finally:
-            if staged is not None:
-                staged.discard()
-    finally:
-        lock.__exit__(None, None, None)
-    return status
+    study = _ReportStudy(Path(out), paths, fmu, sets, force, started, t_start)
+    return drive(study, out, jobs=jobs, scheduler=scheduler, stream=stream)
 
 
-class _ReportRun:
-    """One report's runs and files, in its staged folder ``work``, under ``stop`` (the command's
-    `fatcosim.engine.interrupt.StopSignals`): :meth:`run` starts the engine, writes each run's
-    folder as it comes back, then the figures, ``report.md``, ``report.html`` and, last,
-    ``summary.json``; it returns the exit status."""
+class _ReportStudy(Study):
+    """A report as the driver runs it, in its staged folder: the scenarios checked, each run's
+    folder written as it comes back, then the figures, ``report.md``, ``report.html`` and, last,
+    ``summary.json`` (what lets the folder replace ``out``)."""
 
-    def __init__(self, work: Path, files, scenarios, default_fmu, paths, started: str, t_start: float,
-                 stream, stop) -> None:
-        self.work, self.files, self.scenarios, self.default_fmu = work, files, scenarios, default_fmu
-        self.paths, self.started, self.t_start, self.stream, self.stop = paths, started, t_start, stream, stop
+    kind, what, lost_suffix, staged = "report", "the report", "; the report is incomplete", True
+    engine_stopped = "stopped while the engine started; no run started, no report written"
+    late_signal = "came while the report was written; every run is in it"
+
+    def __init__(self, out: Path, paths, fmu, sets, force: bool, started: str, t_start: float) -> None:
+        self.out, self.paths, self.fmu, self.sets, self.force = out, paths, fmu, sets, force
+        self.started, self.t_start = started, t_start
         self.results: dict[str, dict] = {}
+        self.work = None
 
-    def run(self, run_scenarios, jobs, scheduler) -> int:
-        """The runs on the engine (``jobs`` workers at most one per scenario, or ``scheduler``'s),
-        then the report's files; the exit status."""
-        from ..engine.interrupt import exit_status
-        from ..engine.tasks import Engine, EngineError, RunSpec
+    @property
+    def not_written(self) -> str:
+        return "nothing of this report is kept" + ("; the earlier report there is untouched"
+                                                   if self.out.is_dir() else "")
 
-        work, files, scenarios, stream, stop = self.work, self.files, self.scenarios, self.stream, self.stop
+    def check(self, stream) -> list:
+        from ..engine.tasks import RunSpec
+        self.files, self.scenarios, run_scenarios, self.default_fmu = _checked_inputs(
+            self.paths, self.fmu, self.sets, self.force, stream)
+        return [RunSpec(s, s.name, keep_samples=True) for s in run_scenarios]
+
+    def engine_jobs(self, jobs):
+        return max(1, min(jobs or os.cpu_count() or 1, len(self.scenarios)))
+
+    def begin(self, staged, stream) -> None:
+        self.work, self.stream = staged.path, stream
+
+    def whole(self) -> bool:
+        return self.work is not None and (self.work / "summary.json").is_file()
+
+    def run(self, engine, done) -> Outcome | None:
+        work, files, scenarios, stream, stop = self.work, self.files, self.scenarios, self.stream, done.stop
+        N = len(scenarios)
+        if stop.signum is not None:  # it came while the engine started
+            print(f"{stop.name}: {self.engine_stopped}", file=stream)
+            return Outcome(planned=N, complete=False)
         runs_root = work / "runs"
         runs_root.mkdir(parents=True, exist_ok=True)
-        N = len(scenarios)
         by_name = {s.name: s for s in scenarios}
         file_of = {s.name: str(f) for f, s in zip(files, scenarios)}
         results = self.results
-        try:
-            engine = Engine(jobs=max(1, min(jobs or os.cpu_count() or 1, N)), scheduler=scheduler, stream=stream)
-            stop.on_stop = engine.interrupt
-            engine.start()  # a signal meanwhile is recorded (and answered just below)
-        except EngineError as exc:
-            if stop.signum is None:
-                print(f"error: {exc}", file=stream)
-                return EXIT_INPUT
-        if stop.signum is not None:
-            engine.close()
-            print(f"{stop.name}: stopped while the engine started; no run started, no report written", file=stream)
-            return exit_status(stop.signum)
-        engine_info = engine.info
+        done.engine_info = engine_info = engine.info
         where = (f"a local Dask cluster of {engine_info['workers']} worker(s)" if engine_info.get("local_cluster")
                  else f"the Dask scheduler at {engine_info['scheduler']} ({engine_info['workers']} worker(s))"
                  if engine_info["engine"] == "dask" else "a child process of this one")
         print(f"fatcosim report: {N} scenario(s) on {where} -> {Path(str(work)).parent / _final_name(work)}/",
               file=stream, flush=True)
-
-        def record(outcome) -> None:
+        for outcome in engine.run_many(done.specs, stop=stop):
+            if outcome.label in results:
+                continue
             s = by_name[outcome.label]
             # after a signal the run folders get no figures of their own (under load one run's
             # pair took 17 s; the report's figures below keep their window)
@@ -319,35 +292,24 @@ class _ReportRun:
             r["file"] = file_of[s.name]
             outcome.columns = None  # written: free the samples
             results[s.name] = r
-            if outcome.status != "lost":  # the lost runs are one line together, below
+            if outcome.status != "lost":  # the lost runs are one line together (the driver's)
                 print(f"[{len(results)}/{N}] " + _progress_line(r), file=stream, flush=True)
+            else:
+                done.n_lost += 1
+        return None
 
-        specs = [RunSpec(s, s.name, keep_samples=True) for s in run_scenarios]
-        try:
-            for outcome in engine.run_many(specs, stop=stop):
-                if outcome.label not in results:
-                    record(outcome)
-        finally:
-            engine.close()
-        return self._write(engine, N, engine_info)
-
-    def _write(self, engine, N: int, engine_info: dict) -> int:
-        """The report's figures and files from the outcomes in :attr:`results`; the exit status."""
-        from ..engine.interrupt import exit_status
-
-        work, scenarios, stream, stop, results = self.work, self.scenarios, self.stream, self.stop, self.results
+    def finish(self, done, stream) -> Outcome:
+        """The report's figures and files from the outcomes in :attr:`results`."""
+        work, stop, results, N = self.work, done.stop, self.results, len(self.scenarios)
         started, t_start, default_fmu, paths = self.started, self.t_start, self.default_fmu, self.paths
+        engine_info, n_lost = done.engine_info, done.n_lost
         # a signal that came after every run was back (while the engine closed) interrupted nothing
         interrupted = stop.signum is not None and (len(results) < N or any(
             r["metrics"].get("status") == "interrupted" for r in results.values()))
-        n_lost = sum(1 for r in results.values() if r["metrics"].get("status") == "lost")
-        if engine.lost or n_lost:
-            print(f"error: {engine.lost or 'the engine lost runs'}: {n_lost} of {N} run(s) not finished "
-                  "(status lost); the report is incomplete", file=stream, flush=True)
         if interrupted:
             print(f"interrupted: writing the report of the {len(results)} finished scenario(s)", file=stream)
         # the report covers the scenarios that have an outcome
-        scenarios = [s for s in scenarios if s.name in results]
+        scenarios = [s for s in self.scenarios if s.name in results]
         specs = plan_figures(scenarios, {n: r["metrics"] for n, r in results.items()})
         manifest = _render_figures(specs, scenarios, work, stream, _max_rows(stop), lambda: _may_draw(stop))
         left_out = len(specs) - len(manifest)  # (after a signal: mostly those not drawn in time)
@@ -370,7 +332,7 @@ class _ReportRun:
                    "complete": not interrupted and not n_lost and len(results) == N, "lost": n_lost,
                    "figures_left_out": left_out if stop.signum is not None else 0,
                    "engine": engine_info, "scenarios": {}}
-        status = EXIT_FAILED if interrupted else EXIT_OK
+        n_failed = 0
         for s in scenarios:
             r = results[s.name]
             m = r["metrics"]
@@ -386,12 +348,13 @@ class _ReportRun:
                                                              and m.get("max_abs_ef") is not None) else None,
                 "meant_to_diverge": meant_to_diverge(m)}
             if not m.get("stable") and not (meant_to_diverge(m) and m.get("status") == "diverged"):
-                status = EXIT_FAILED
+                n_failed += 1
         (work / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         n_bad = sum(1 for s in scenarios if not results[s.name]["metrics"].get("stable"))
         print(f"wrote {Path(str(work)).parent / _final_name(work) / 'report.md'} ({len(manifest)} figures; "
               f"{n_bad} of {len(scenarios)} stopped early) in {wall:.1f} s", file=stream)
-        return exit_status(stop.signum) if interrupted else status
+        return Outcome(self.out, N, len(results), n_failed, n_lost, stop.signum if interrupted else None,
+                       summary["complete"])
 
 
 def _may_draw(stop) -> bool:

@@ -35,8 +35,7 @@ from typing import Any, Sequence, TextIO
 import numpy as np
 
 from ..atomic import replacing
-from ..exits import EXIT_FAILED, EXIT_OK
-from .driver import BuildFailed, Study, StudyInputError
+from .driver import BuildFailed, Outcome, Study, StudyInputError
 from .space import SpaceError, count_values, parse_grid, parse_range, unit_samples
 
 __all__ = ["SweepError", "MAX_POINTS", "count_points", "plan_points", "load_specs", "metric_row", "run_sweep", "scalar_metrics"]
@@ -333,7 +332,7 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
               samples: int | None = None, seed: int = 0, method: str = "lhs", sets: Sequence[str] = (),
               jobs: int | None = None, scheduler: str | None = None, keep_traces: bool = False,
               member_plots: bool = False, fmu: str | Path | None = None, command: str = "",
-              stream: TextIO | None = None, max_points: int | None = None) -> int:
+              stream: TextIO | None = None, max_points: int | None = None) -> Outcome:
     """Run a sweep and write its folder (see the module docstring), on the study driver
     (`fatcosim.studies.driver.drive`); more than ``max_points`` points (counted before any is
     built) is bad input.
@@ -341,18 +340,25 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
     SIGINT and SIGTERM are recorded from the start, never fatal
     (`fatcosim.engine.interrupt.StopSignals`): the runs in progress end ``interrupted`` with
     their samples, no further run starts, what finished is written, and the exit status is
-    130 / 143 however late the signal came.
+    the outcome carries the signal however late it came.
 
     Returns
     -------
-    int
-        0 every member ran to the end; 1 some member diverged or failed (all rows are
-        written); 2 bad input (nothing run); 3 the plant FMU could not be built;
-        130 / 143 stopped by SIGINT / SIGTERM (``sweep.partial.csv`` holds the rows done, the
-        runs in progress ``interrupted``); 1 also when the engine lost runs (status ``lost``:
-        ``sweep.partial.csv``, no ``sweep.json``). ``out`` must be absent, empty or a sweep
-        folder fatcosim wrote (every file listed in its marker), else 2. Writing that fails (a
-        full disk) is one line and 1, with no sweep.json.
+    Outcome
+        ``failed`` the members that did not complete (diverged, failed; all rows are written);
+        after SIGINT / SIGTERM (``signum``) or runs the engine lost (``lost``) ``complete`` is
+        False: ``sweep.partial.csv`` holds the rows done (the runs in progress
+        ``interrupted``), no ``sweep.json``.
+
+    Raises
+    ------
+    StudyInputError
+        Bad input (nothing run); an ``out`` that is not absent, empty or a sweep folder
+        fatcosim wrote (every file listed in its marker).
+    BuildFailed
+        The plant FMU could not be built.
+    WriteFailed
+        Writing failed (a full disk): one line, no sweep.json.
     """
     from .driver import drive
     study = _SweepStudy(files, Path(out), dict(grids=grids, withs=withs, randoms=randoms, samples=samples,
@@ -431,7 +437,7 @@ class _SweepStudy(Study):
         if (self.o["keep_traces"] or self.o["member_plots"]) and o.columns is not None:
             _save_member(o, spec, self.owned, f"runs/{point_index}", self.o["member_plots"])
 
-    def finish(self, done, stream) -> int:
+    def finish(self, done, stream) -> Outcome:
         o, owned, out, rows, stop = self.o, self.owned, self.out, self.rows, done.stop
         keys, total, metric_names = list(self.points[0]), len(self.specs), self.metric_names
         rows.sort(key=lambda r: r["_order"])
@@ -447,7 +453,8 @@ class _SweepStudy(Study):
             _write_csv(owned.path("sweep.partial.csv", ".tmp"), header, [cells(r) for r in rows])
             print(f"{stop.name + ': ' if done.interrupted else ''}{len(rows) - done.n_lost} of {total} run(s) "
                   f"finished, in {out / 'sweep.partial.csv'}; no sweep.json written", file=stream)
-            return stop.exit_status or EXIT_FAILED
+            return Outcome(out, total, len(rows), sum(r["status"] != "complete" for r in rows), done.n_lost,
+                           complete=False)
         _write_csv(owned.path("sweep.csv", ".tmp"), header, [cells(r) for r in rows])
         figures = []
         try:
@@ -469,7 +476,7 @@ class _SweepStudy(Study):
             "failed": n_bad, "wall_s": wall, "runs_per_s": total / wall if wall > 0 else None,
             "engine": done.engine_info, "figures": figures, "complete": True})
         print(f"wrote {out / 'sweep.csv'} ({total} runs, {n_bad} not complete) in {wall:.1f} s", file=stream)
-        return EXIT_FAILED if n_bad else EXIT_OK
+        return Outcome(out, total, len(rows), n_bad, done.n_lost)
 
 
 def _save_member(outcome, spec, owned, root: str, plots: bool) -> None:

@@ -53,17 +53,15 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import json
-import sys
 import time
 from pathlib import Path
 from typing import Sequence, TextIO
 
 import numpy as np
 
-from ..exits import EXIT_BUILD, EXIT_FAILED, EXIT_INPUT, EXIT_OK
 from .checkpoint import (CHECKPOINT, _KEPT, _VERSION, _read_checkpoint, _replay, _sha256_data,  # noqa: F401
                          _sha256_file, _verify_inputs, _write_checkpoint, _write_history)
-from .driver import BuildFailed, Study, StudyInputError
+from .driver import BuildFailed, Outcome, Study, StudyInputError, WriteFailed
 from .members import HOLD_WINDOWS, Perturbation, hold_horizon, hold_metrics, parse_perturb  # noqa: F401
 from .members import _horizon_line
 from .objective import OBJECTIVES, PENALTY, TuneError, _worst, score  # noqa: F401
@@ -245,23 +243,24 @@ def run_tune(files: Sequence[str | Path] = (), out: str | Path = "tune", *, para
              popsize: int | None = None, sigma0: float = 0.25, sets: Sequence[str] = (),
              jobs: int | None = None, scheduler: str | None = None, resume: str | Path | None = None,
              fmu: str | Path | None = None, command: str = "", stream: TextIO | None = None,
-             hold: float | None = None, perturb: Sequence[str] | None = None) -> int:
+             hold: float | None = None, perturb: Sequence[str] | None = None) -> Outcome:
     """Tune, or carry on a tune (``resume=DIR``), on the study driver (`fatcosim.studies.driver.drive`);
     see the module docstring.
 
     SIGINT and SIGTERM are recorded from the start, never fatal
     (`fatcosim.engine.interrupt.StopSignals`): the runs in progress are interrupted, the batch
     they belong to is not counted (the checkpoint of the last whole batch stays, for
-    ``--resume``), and the exit status is 130 / 143. Each generation is one batch of runs
+    ``--resume``), and the outcome carries the signal. Each generation is one batch of runs
     (`fatcosim.engine.tasks.Engine.run_many`) on the same engine, whose plant children stay warm.
 
     Returns
     -------
-    int
-        0 done; 1 done, but the best point still has a member that did not complete;
-        2 bad input; 3 the FMU build failed; 130 / 143 stopped by SIGINT / SIGTERM (the
-        checkpoint of the last finished batch is kept); 1 also when the engine lost runs (the
-        same checkpoint, one line on ``stream``).
+    Outcome
+        ``failed`` the best point's members that did not complete (0: done); ``complete``
+        False when stopped by SIGINT / SIGTERM (``signum``) or when the engine lost runs (one
+        line on ``stream``): the checkpoint of the last finished batch is kept. A tune already
+        complete: ``Outcome(folder=None)``. Raises `StudyInputError` (bad input),
+        `BuildFailed` (the FMU build failed) or `WriteFailed`.
     """
     from .driver import drive
     study = _TuneStudy(files, out, dict(params=params, objective=objective, ey_weight=ey_weight, budget=budget,
@@ -403,7 +402,7 @@ class _TuneStudy(Study):
         _write_history(self.out / "history.csv", self.keys, self.member_names, st["history"],
                        any(h is not None for h in self.horizons))
 
-    def run(self, engine, done) -> int | None:
+    def run(self, engine, done) -> Outcome | None:
         stop, stream, out, es, state, cfg = done.stop, self.stream, self.out, self.es, self.state, self.cfg
         files, plan, horizons, base_sets, ranges, keys = (self.files, self.plan, self.horizons, self.base_sets,
                                                           self.ranges, self.keys)
@@ -468,17 +467,17 @@ class _TuneStudy(Study):
             print(f"{head}; the checkpoint of the last finished batch is in {out / CHECKPOINT}; carry on with: "
                   f"fatcosim tune --resume {out}" if (out / CHECKPOINT).is_file() else f"{head}; nothing to resume",
                   file=stream)
-            return stop.exit_status or EXIT_FAILED
+            return Outcome(out, complete=False)
         self.state, self.members, self.cols, self.best, self.verify = state, members, cols, best, verify
         return None
 
-    def finish(self, done, stream) -> int:
+    def finish(self, done, stream) -> Outcome:
         return _finish(self.out, self.state, self.ranges, self.keys, self.names, self.scen, self.members, self.cols,
                        self.best, self.engine_info, self.t_start, stream, self.plan, self.horizons, self.verify)
 
 
 def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_info, t_start, stream,
-            plan, horizons, verify) -> int:
+            plan, horizons, verify) -> Outcome:
     from ..scenario.overlay import write_overlay
     from .plots import save
 
@@ -530,7 +529,8 @@ def _finish(out, state, ranges, keys, names, scen, members, cols, best, engine_i
         print(f"  {n}: max |e_f| {f(b)} -> {f(a)}", file=stream)
     print(f"wrote {out / 'best.toml'}, {out / 'tune.json'}", file=stream)
     _print_verify(summary["verify"], stream)
-    return EXIT_OK if all(m["status"] == "complete" for m in members[1].values()) else EXIT_FAILED
+    after = list(members[1].values())
+    return Outcome(out, len(after), len(after), sum(m["status"] != "complete" for m in after))
 
 
 # --------------------------------------------------------------------------- verify
@@ -585,8 +585,10 @@ def _print_verify(v: dict, stream) -> None:
 
 
 def run_verify(out: str | Path, *, hold: float | None = None, perturb: Sequence[str] | None = None,
-               jobs: int | None = None, scheduler: str | None = None, stream: TextIO | None = None) -> int:
-    """``fatcosim tune --verify DIR``: rerun ``DIR/best.toml`` over the hold horizon and the perturbations.
+               jobs: int | None = None, scheduler: str | None = None, stream: TextIO | None = None) -> Outcome:
+    """``fatcosim tune --verify DIR``: rerun ``DIR/best.toml`` over the hold horizon and the
+    perturbations, on the study driver (`fatcosim.studies.driver.drive`; the tune's folder is
+    taken as it is, only ``tune.json`` is rewritten).
 
     Parameters
     ----------
@@ -600,18 +602,29 @@ def run_verify(out: str | Path, *, hold: float | None = None, perturb: Sequence[
 
     Returns
     -------
-    int
-        0 every member completed (the table, in ``tune.json``'s ``verify`` and on ``stream``, says
-        whether the set holds); 1 a member did not complete; 2 bad input; 130 / 143 stopped.
+    Outcome
+        ``failed`` the members that did not complete (the table, in ``tune.json``'s ``verify``
+        and on ``stream``, says whether the set holds); ``complete`` False and ``signum`` when
+        stopped (tune.json unchanged). Raises `StudyInputError` (bad input), `BuildFailed`,
+        `WriteFailed` (tune.json could not be written).
     """
-    from ..engine.interrupt import StopSignals
-    from ..engine.tasks import Engine, EngineError
-    from ..scenario.overlay import read_overlay
-    from .sweep import _write_json
+    from .driver import drive
+    return drive(_VerifyStudy(Path(out), hold, perturb), out, jobs=jobs, scheduler=scheduler, stream=stream)
 
-    stream = stream or sys.stderr
-    out = Path(out)
-    with StopSignals() as stop:
+
+class _VerifyStudy(Study):
+    """``tune --verify`` as the driver runs it: the finished tune's files checked, one batch of
+    the best set's members, the verification table into ``tune.json``."""
+
+    kind, what, unowned = "tune", "the verification", True
+
+    def __init__(self, out: Path, hold, perturb) -> None:
+        self.out, self.hold, self.perturb = out, hold, perturb
+
+    def check(self, stream) -> list:
+        from ..scenario.overlay import read_overlay
+
+        out, hold, perturb = self.out, self.hold, self.perturb
         try:
             try:
                 summary = json.loads((out / "tune.json").read_text(encoding="utf-8"))
@@ -637,27 +650,36 @@ def run_verify(out: str | Path, *, hold: float | None = None, perturb: Sequence[
             plan = _plan(scen, [p for text in perturb for p in parse_perturb(text)])
             horizons = [hold_horizon(s.run, hold) for s in scen]
         except (TuneError, SpaceError, SweepError) as exc:
-            print(f"error: {exc}", file=stream)
-            return EXIT_INPUT
+            raise StudyInputError(str(exc)) from None
         if not _default_fmu_ready(scen, stream):
-            return EXIT_BUILD
+            raise BuildFailed()
+        self.__dict__.update(summary=summary, values=values, perturb=perturb, files=files, base_sets=base_sets,
+                             scen=scen, plan=plan, horizons=horizons)
+        return []
+
+    def run(self, engine, done) -> Outcome | None:
+        stop = done.stop
         try:
-            with Engine(jobs=jobs, scheduler=scheduler, stream=stream) as engine:
-                stop.on_stop = engine.interrupt
-                members, _ = _evaluate(engine, files, plan, horizons, base_sets, [values], 0, stop=stop)
+            self.members, _ = _evaluate(engine, self.files, self.plan, self.horizons, self.base_sets, [self.values], 0,
+                                        stop=stop)
         except _Halt as exc:
             print(f"{stop.name}: stopped; tune.json unchanged" if stop.signum is not None else f"error: {exc}",
-                  file=stream)
-            return stop.exit_status or EXIT_FAILED
-        except EngineError as exc:
-            print(f"error: {exc}", file=stream)
-            return EXIT_INPUT
-        v = _verify_summary(plan, scen, members[0], horizons, perturb)
-        summary["verify"] = v
+                  file=self._stream)
+            return Outcome(self.out, complete=False)
+        return None
+
+    def begin(self, owned, stream) -> None:
+        self._stream = stream
+
+    def finish(self, done, stream) -> Outcome:
+        from .sweep import _write_json
+        out = self.out
+        v = _verify_summary(self.plan, self.scen, self.members[0], self.horizons, self.perturb)
+        self.summary["verify"] = v
         try:
-            _write_json(out / "tune.json", summary)
+            _write_json(out / "tune.json", self.summary)
         except OSError as exc:
-            print(f"error: {out / 'tune.json'}: cannot write the verification: {exc.strerror or exc}", file=stream)
-            return EXIT_FAILED
+            raise WriteFailed(f"error: {out / 'tune.json'}: cannot write the verification: "
+                              f"{exc.strerror or exc}") from None
         _print_verify(v, stream)
-        return EXIT_OK if all(r["status"] == "complete" for r in v["rows"]) else EXIT_FAILED
+        return Outcome(out, len(v["rows"]), len(v["rows"]), sum(r["status"] != "complete" for r in v["rows"]))
