@@ -268,7 +268,8 @@ class _ReportStudy(Study):
     def run(self, engine, done) -> Outcome | None:
         work, files, scenarios, stream, stop = self.work, self.files, self.scenarios, self.stream, done.stop
         N = len(scenarios)
-        if stop.signum is not None:  # it came while the engine started
+        engine.start()  # the local cluster at once, whatever the number of runs (an EngineError: the driver's)
+        if stop.signum is not None:  # it came while the engine started (recorded, answered here)
             print(f"{stop.name}: {self.engine_stopped}", file=stream)
             return Outcome(planned=N, complete=False)
         runs_root = work / "runs"
