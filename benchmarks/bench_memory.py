@@ -34,9 +34,9 @@ from fatcosim.engine.master import resolve_fmu
 from fatcosim.scenario.schema import load_scenario
 from fatcosim.studies.plots import run_figures
 s = load_scenario(sys.argv[1], [f"run.stop_time={sys.argv[2]}", f"run.step={sys.argv[3]}"], force=True)
-rc = run_batch([s], [resolve_fmu(s)], sys.argv[4], plots=run_figures)
+outcome = run_batch([s], [resolve_fmu(s)], sys.argv[4], plots=run_figures)
 m = json.load(open(f"{sys.argv[4]}/{s.name}/metrics.json"))
-print(json.dumps({"rc": rc, "self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+print(json.dumps({"rc": 0 if outcome.ok else 1, "self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "child_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
                   "status": m["status"], "samples": m["steps"] + 1, "wall_s": m["wall_s"]}))
 """

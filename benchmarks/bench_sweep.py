@@ -64,7 +64,7 @@ def main(argv=None) -> int:
         rc = run_sweep([SCEN], tmp / "sweep", grids=["controller.k_f=" + ",".join(f"{v:.6g}" for v in values)],
                        stream=open(os.devnull, "w"), **kw)
         t_sweep = time.perf_counter() - t0
-        assert rc in (0, 1), rc
+        assert rc.complete and rc.signum is None, rc
 
         specs = [RunSpec(load_scenario(SCEN, [f"controller.k_f={v!r}"]), f"{i}", keep_samples=False)
                  for i, v in enumerate(values)]
