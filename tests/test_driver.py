@@ -188,3 +188,60 @@ def test_a_full_disk_is_one_line_raised(tmp_path):
     assert err.getvalue() == "" and "\n" not in line and line.startswith("error: ")
     assert "No space left on device" in line and "no fake.json written" in line
     assert study.calls[-1] == "write_failed"
+
+
+class _StagedFake(_Fake):
+    """A staged study (as the report): it writes ``fake.json`` (its summary) in its temporary folder."""
+
+    kind, staged = "report", True
+
+    def __init__(self, text="new", **kw):
+        super().__init__(**kw)
+        self.text = text
+
+    def claim(self, owned):  # a staged study lists nothing: the commit lists what is there
+        self.calls.append("claim")
+
+    def begin(self, staged, stream):
+        self.work = staged.path
+
+    def finish(self, done, stream):
+        self.calls.append("finish")
+        outcome = self._finish()
+        (self.work / "fake.json").write_text(self.text)
+        return outcome
+
+    def whole(self):
+        return (self.work / "fake.json").is_file()
+
+
+def test_a_staged_study_replaces_its_earlier_folder_whole_only_when_whole(tmp_path):
+    out = tmp_path / "rep"
+    first = drive(_StagedFake("first"), out, stream=io.StringIO())
+    assert first.ok and (out / "fake.json").read_text() == "first" and (out / ".fatcosim-owner.json").is_file()
+    # a second whose write fails (a full disk): one line raised, the earlier folder untouched
+    def full():
+        raise OSError(errno.ENOSPC, "No space left on device", str(out / "fake.json"))
+    with pytest.raises(WriteFailed) as exc:
+        drive(_StagedFake(finish=full), out, stream=io.StringIO())
+    assert "No space left on device" in str(exc.value) and "\n" not in str(exc.value)
+    assert (out / "fake.json").read_text() == "first"
+    # one that ends without its summary (nothing ran): the earlier folder stays as it was
+    nothing = _StagedFake()
+    nothing.whole = lambda: False
+    drive(nothing, out, stream=io.StringIO())
+    assert (out / "fake.json").read_text() == "first"
+    # a whole one replaces it; no temporary folder is left beside it
+    assert drive(_StagedFake("second"), out, stream=io.StringIO()).ok
+    assert (out / "fake.json").read_text() == "second"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.lock", "rep"]
+
+
+def test_a_staged_study_never_replaces_a_folder_fatcosim_did_not_write(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "report.md").write_text("my report")
+    study = _StagedFake()
+    with pytest.raises(StudyInputError, match="mine"):
+        drive(study, out, stream=io.StringIO())
+    assert study.calls == ["check"] and sorted(p.name for p in out.iterdir()) == ["report.md"]

@@ -339,8 +339,8 @@ def run_sweep(files: Sequence[str | Path], out: str | Path, *, grids: Sequence[s
 
     SIGINT and SIGTERM are recorded from the start, never fatal
     (`fatcosim.engine.interrupt.StopSignals`): the runs in progress end ``interrupted`` with
-    their samples, no further run starts, what finished is written, and the exit status is
-    the outcome carries the signal however late it came.
+    their samples, no further run starts, what finished is written, and the outcome carries
+    the signal however late it came.
 
     Returns
     -------
