@@ -245,3 +245,18 @@ def test_a_staged_study_never_replaces_a_folder_fatcosim_did_not_write(tmp_path)
     with pytest.raises(StudyInputError, match="mine"):
         drive(study, out, stream=io.StringIO())
     assert study.calls == ["check"] and sorted(p.name for p in out.iterdir()) == ["report.md"]
+
+
+def test_a_signal_during_the_checks_of_a_staged_study_touches_nothing(tmp_path):
+    import os
+    import signal
+
+    def check():
+        os.kill(os.getpid(), signal.SIGINT)  # recorded by the driver, never fatal
+        return []
+    study, err, out = _StagedFake(check=check), io.StringIO(), tmp_path / "rep"
+    study.stopped_before = "stopped before any run started"
+    outcome = drive(study, out, stream=err)
+    assert outcome.signum == signal.SIGINT and not outcome.complete and cli._status(outcome) == 130
+    assert err.getvalue() == "SIGINT: stopped before any run started\n"
+    assert study.calls == ["check"] and not out.exists()

@@ -76,6 +76,9 @@ class Study:
     engine_stopped = "no run started"
     #: Said after ``SIGINT: `` when the signal came after the study had counted its runs (None: nothing).
     late_signal: str | None = None
+    #: Said after ``SIGINT: `` when the signal came during :meth:`check` (None: the study goes on
+    #: to the engine, which starts no run); the folder is then not touched.
+    stopped_before: str | None = None
     #: Carry on in the study's own folder (a tune's ``--resume``): its files are kept.
     resume = False
     #: Write the folder under a temporary name and replace ``out`` whole (step 4).
@@ -185,6 +188,9 @@ def _checked(study: Study, out: Path, stop, jobs, scheduler, stream: TextIO) -> 
     specs = study.check(stream)
     if specs is None:
         return Outcome(folder=None)
+    if stop.signum is not None and study.stopped_before:
+        print(f"{stop.name}: {study.stopped_before}", file=stream)
+        return Outcome(planned=len(specs), complete=False)
     jobs = study.engine_jobs(jobs)
     if study.staged:
         return _staged(study, out, specs, stop, jobs, scheduler, stream)

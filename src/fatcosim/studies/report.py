@@ -238,6 +238,7 @@ class _ReportStudy(Study):
     kind, what, lost_suffix, staged = "report", "the report", "; the report is incomplete", True
     engine_stopped = "stopped while the engine started; no run started, no report written"
     late_signal = "came while the report was written; every run is in it"
+    stopped_before = "stopped before any run started"  # as the command line says before the driver
 
     def __init__(self, out: Path, paths, fmu, sets, force: bool, started: str, t_start: float) -> None:
         self.out, self.paths, self.fmu, self.sets, self.force = out, paths, fmu, sets, force
