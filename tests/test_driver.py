@@ -65,9 +65,9 @@ def test_exit_statuses_are_assigned_in_exits_py_only():
 #: outcome: an export is one file, written or refused). engine/interrupt.py defines 128 + signal.
 STATUS_MODULES = {"cli.py", "export/cli.py"}
 #: Outside the command lines, ``exit_status`` names only these (neither chooses a command's status):
-#: the definition of 128 + signal, and the attributes that mirror `fatcosim run`'s and `fatcosim
-#: inspect`'s statuses for API users (api.SimulationError, plant.inspect.Verdict).
-EXIT_STATUS_NAMED = {"engine/interrupt.py", "api.py", "plant/inspect.py"}
+#: the definition of 128 + signal, and the attribute that mirrors `fatcosim run`'s status for API
+#: users (api.SimulationError).
+EXIT_STATUS_NAMED = {"engine/interrupt.py", "api.py"}
 
 
 def _uses(path: Path):

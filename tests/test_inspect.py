@@ -266,7 +266,7 @@ def _bare_fmu(path: Path, name: str, body: str) -> Path:
 
 def test_verdict_of_our_fmu_is_usable(plant_fmu, capsys):
     ins = inspect_fmu(plant_fmu)
-    assert ins.verdict.kind == "usable" and ins.verdict.exit_status == 0
+    assert ins.verdict.kind == "usable" and ins.verdict.serves
     assert main(["inspect", str(plant_fmu)]) == 0
     assert capsys.readouterr().out.rstrip().splitlines()[-1] == f"Verdict: {ins.verdict.text}"
 
@@ -292,7 +292,7 @@ def test_arrays_are_flagged_not_mapped(tmp_path):
     assert "the FMU's 'y' is an array; a contract variable is a scalar" in by["y"].notes
     assert [n for n, _ in ins.unmappable] == ["u", "y"]
     assert "same name, no entry needed: y" not in ins.draft()
-    assert ins.verdict.exit_status == 1
+    assert not ins.verdict.serves
 
 
 def test_clocks_fmu_gives_its_reasons(tmp_path, capsys):
@@ -309,7 +309,7 @@ def test_verdict_needs_a_mapping_names_what_to_write(py_plants, capsys):
     """The PythonFMU finger has other names: a complete mapping is found (exit 0), and the verdict
     names the entries and what to check, as the draft does."""
     ins = inspect_fmu(py_plants["finger"])
-    assert ins.verdict.kind == "needs mapping" and ins.verdict.exit_status == 0
+    assert ins.verdict.kind == "needs mapping" and ins.verdict.serves
     entries = [p for p in ins.proposals if p.needs_entry]
     assert entries and all(f"{p.contract.name} = {p.fmu_name}" in ins.verdict.text for p in entries[:6])
     marked = [p.contract.name for p in ins.proposals if p.uncertain and p.fmu_name]
@@ -322,5 +322,5 @@ def test_verdict_needs_a_mapping_names_what_to_write(py_plants, capsys):
 
 def test_verdict_with_a_refused_scenario_mapping(py_plants):
     ins = inspect_fmu(py_plants["finger"], setup_of(load_scenario(KE40K)))
-    assert ins.check and ins.verdict.kind == "mapping refused" and ins.verdict.exit_status == 1
+    assert ins.check and ins.verdict.kind == "mapping refused" and not ins.verdict.serves
     assert f"{len(ins.check)} problem(s)" in ins.verdict.text

@@ -233,7 +233,7 @@ def _cmd_inspect(args) -> int:
         print(f"verdict: {ins.verdict.text}", file=sys.stderr)
     else:
         print("\n".join(ins.lines()))
-    return ins.verdict.exit_status
+    return EXIT_OK if ins.verdict.serves else EXIT_FAILED
 
 
 def _cmd_scenarios_list(args) -> int:

@@ -205,17 +205,17 @@ class Verdict:
     passes the load-time check), ``"needs mapping"`` (a complete mapping was found; ``text``
     says what to write and what to check), ``"not a finger plant"`` (the FMU cannot serve:
     ``text`` gives the reasons) or ``"mapping refused"`` (the scenario's mapping fails the
-    load-time check). :attr:`exit_status` is the command's: 0 when a complete mapping is found,
-    1 when the FMU or the mapping cannot serve.
+    load-time check). :attr:`serves` tells whether a complete mapping was found (``fatcosim inspect``
+    exits 0 then, else 1).
     """
 
     kind: str
     text: str
 
     @property
-    def exit_status(self) -> int:
-        """0 for ``usable`` and ``needs mapping``, 1 otherwise."""
-        return 0 if self.kind in ("usable", "needs mapping") else 1
+    def serves(self) -> bool:
+        """True for ``usable`` and ``needs mapping``: the FMU can serve as a finger plant."""
+        return self.kind in ("usable", "needs mapping")
 
 
 def _names(items: list[str], most: int = 6) -> str:
