@@ -111,10 +111,13 @@ def test_libcosim_equals_fatcosim_jacobi(plant_fmu, tmp_path):
     assert np.max(np.abs(f_e - seq.columns["f_e"])) > 1e-3
 
 
-def test_ecos_equals_fatcosim_jacobi(plant_fmu, tmp_path):
+def test_ecos_equals_fatcosim_jacobi(plant_fmu, tmp_path, monkeypatch):
     """ecos (ecospy, another C++ fixed-step master) runs the same SSP with the scenario's
     parameter set and is Jacobi too: 1e-9 N at every sample of 4.1_ke10k. Without the set
-    it runs the plant's own wall (k_e = 40 kN/m), which the first assertion rules out."""
+    it runs the plant's own wall (k_e = 40 kN/m), which the first assertion rules out. ecos
+    unpacks the SSP into an ``ecos_ssp_*`` folder of the temporary directory and leaves it
+    there: TMPDIR is this test's own folder, so no run of the suite leaves one in /tmp."""
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
     try:
         from ecospy import EcosSimulation
     except ImportError as exc:
@@ -139,6 +142,7 @@ def test_ecos_equals_fatcosim_jacobi(plant_fmu, tmp_path):
         sim.free()
     ref = run_scenario(_scenario("4.1_ke10k", plant_fmu, "run.coupling=jacobi"))
     np.testing.assert_allclose(f_e, ref.columns["f_e"], rtol=0, atol=1e-9)
+    assert list(tmp_path.glob("ecos_ssp_*"))  # where ecos unpacked it: not /tmp
 
 
 def test_libcosim_on_4_1_ke40k_is_a_jacobi_loop_on_a_nanosecond_grid(plant_fmu, tmp_path):
