@@ -181,6 +181,25 @@ def test_implementation_fmu_carries_sines_start_and_chirp(plant_fmu):
         np.testing.assert_allclose(b.columns[k], a.columns[k], rtol=0, atol=1e-12, err_msg=k)
 
 
+@pytest.mark.parametrize("fmi", ["fmu", "fmu3"])
+def test_implementation_fmu_leaves_no_folder_behind(plant_fmu, tmp_path, monkeypatch, capsys, fmi):
+    """A run with the exported controller builds and unpacks it in the temporary directory; the
+    run's plant child (forked, it ends with os._exit: no atexit handler runs) leaves nothing
+    there. The temporary directory is this test's own, so only the run's folders can be in it."""
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))  # the forked child inherits it
+    out = tmp_path / "out"
+    assert main(["run", str(CASE), "--set", f"plant.fmu='{plant_fmu}'", "--set", "run.stop_time=0.05",
+                 "--set", f"controller.implementation={fmi}", "--out", str(out),
+                 "--quiet", "--no-plots"]) == 0
+    capsys.readouterr()
+    assert (out / "4.1_ke40k" / "result.csv").exists()
+    assert sorted(p.name for p in tmp.iterdir() if "fmuctl" in p.name or p.name.startswith("tmp")) == []
+
+
 @pytest.mark.parametrize("coupling", ["sequential", "jacobi"])
 @pytest.mark.parametrize("name", FMU_CASES)
 def test_implementation_fmu_equals_the_kernel(plant_fmu, name, coupling):

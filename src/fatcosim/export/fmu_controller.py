@@ -12,6 +12,7 @@ checks that every parameter is carried.
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
 import tempfile
 import weakref
@@ -52,6 +53,17 @@ def _free(fmu) -> None:
     except Exception:  # noqa: BLE001 - fmi2Terminate is refused before initialization
         pass
     fmu.freeInstance()
+
+
+def _remove_unpacked(folder: str) -> None:
+    """Remove the FMU's unpacked folder now that its library is loaded and its instance made:
+    the FMU reads nothing of it again, and a POSIX system keeps a loaded library mapped after
+    its file is gone. Not left to exit: a plant child forked from its parent ends with
+    ``os._exit``, which runs no ``atexit`` handler. Where the library's file cannot be removed
+    while loaded (Windows), whatever is left goes at exit."""
+    shutil.rmtree(folder, ignore_errors=True)
+    if os.path.exists(folder):  # pragma: no cover - Windows
+        atexit.register(shutil.rmtree, folder, True)
 
 
 class _Weights:
@@ -106,9 +118,12 @@ class FMUControllerLaw:
         self._tmp = None
         if fmu is None:
             self._tmp = tempfile.mkdtemp(prefix="fatcosim-fmuctl-")
-            atexit.register(shutil.rmtree, self._tmp, True)
-            fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu",
-                                       fmi=fmi, feedthrough=feedthrough)
+            try:
+                fmu = build_controller_fmu(scenario, Path(self._tmp) / f"{MODEL_IDENTIFIER}.fmu",
+                                           fmi=fmi, feedthrough=feedthrough)
+            except BaseException:
+                shutil.rmtree(self._tmp, ignore_errors=True)
+                raise
         md = read_model_description(str(fmu))
         if md.generationTool != GENERATION_TOOL:
             raise ValueError(f"{fmu}: not a fatcosim controller FMU (generationTool "
@@ -117,7 +132,8 @@ class FMUControllerLaw:
         # the variant the FMU declares: outputs that depend on inputs
         self._feedthrough = any(u.dependencies for u in md.outputs)
         self._unzip = extract(str(fmu))
-        atexit.register(shutil.rmtree, self._unzip, True)
+        if self._tmp is not None:  # the FMU built here is unpacked: its file is not needed again
+            shutil.rmtree(self._tmp, ignore_errors=True)
         #: (status, message) of everything the FMU logged
         self.log: list[tuple[int, str]] = []
         if self._fmi3:
@@ -141,6 +157,7 @@ class FMUControllerLaw:
             self._fmu.instantiate(callbacks=self._cb)
             self._set, self._get = self._fmu.setReal, self._fmu.getReal
         weakref.finalize(self, _free, self._fmu)
+        _remove_unpacked(self._unzip)
         self.h = scenario.run.step
         self._t0 = scenario.run.start_time
         self._n = -1
