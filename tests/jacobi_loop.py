@@ -5,23 +5,33 @@ communication times given by the caller (the one thing those experiments change)
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 
 from fatcosim.engine.master import make_controller, resolve_fmu
 from fatcosim.plant.environment import env_parameters
 
 
-def fmpy_jacobi(s, times) -> np.ndarray:
+def fmpy_jacobi(s, times, taus: list | None = None) -> np.ndarray:
     """f_e of a Jacobi loop over fmpy (the plant) and the built-in kernel, the plant stepped from
-    ``times(n) = (t_n, h_n)``."""
+    ``times(n) = (t_n, h_n)``; the controller's torques at t_0 .. t_N appended to ``taus`` if given."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
     path = str(resolve_fmu(s))
     md = read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
+    unzip = extract(path)
+    try:
+        return _loop(s, times, taus, md, vr, FMU2Slave(
+            guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="p"))
+    finally:
+        shutil.rmtree(unzip, ignore_errors=True)
+
+
+def _loop(s, times, taus, md, vr, f) -> np.ndarray:
     f.instantiate()
     N, h = s.run.n_steps, s.run.step
     f.setupExperiment(startTime=0.0, stopTime=N * h)
@@ -34,12 +44,16 @@ def fmpy_jacobi(s, times) -> np.ndarray:
     y = f.getReal(out)
     prev, f_e = list(y), [y[8]]
     for n in range(N):
-        tau = ctl.step(n * h, prev)
+        tau = ctl.step(n * h, prev)  # Jacobi: the previous communication point's outputs
+        if taus is not None:
+            taus.append(tau)
         prev = list(y)
         f.setReal([vr["tau1"], vr["tau2"]], list(tau))
         f.doStep(*times(n))
         y = f.getReal(out)
         f_e.append(y[8])
+    if taus is not None:
+        taus.append(ctl.step(N * h, prev))
     f.terminate()
     f.freeInstance()
     return np.array(f_e)

@@ -1,6 +1,6 @@
 """run.coupling: "sequential" (the default, the loop as it was) and "jacobi" (the controller at
 t_n sees the plant's outputs at t_(n-1); at t_0 the first ones), in both loops, and against a
-Jacobi loop written here over the same plant FMU driven by fmpy directly."""
+Jacobi loop over the same plant FMU driven by fmpy directly (tests/jacobi_loop.py)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fatcosim.engine.master import make_controller, run_scenario
-from fatcosim.plant.environment import env_parameters
+from fatcosim.engine.master import run_scenario
+from jacobi_loop import fmpy_jacobi
 from fatcosim.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenario_to_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "scenarios" / "paper" / "4.1_ke40k.toml"
-OUTS = ("q1", "q2", "dq1", "dq2", "x", "y", "vx", "vy", "f_e")
 
 
 def _with(s, coupling):
@@ -53,44 +52,13 @@ def test_jacobi_equals_a_jacobi_loop_over_fmpy(case, loop):
     the controller computed at t_n from y(t_(n-1)) (y(t_0) at n = 0), the kernel the same
     `make_controller` builds. Both evaluate the same double operations in the same order, so
     1e-12 N (some 40 ulp of 25 N) only allows for nothing but a different evaluation order."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
     s = _with(case, "jacobi")
     res = run_scenario(s, loop=loop)
     assert res.metrics["loop"] == ("c" if loop == "auto" else "python")
     assert res.metrics["status"] == "complete"
-
-    md = read_model_description(case.plant.fmu)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    unzip = extract(case.plant.fmu)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="jacobi")
-    fmu.instantiate()
-    h, N = s.run.step, s.run.n_steps
-    fmu.setupExperiment(startTime=0.0, stopTime=N * h)
-    fmu.enterInitializationMode()
-    for name, value in env_parameters(s).items():
-        (fmu.setInteger if isinstance(value, int) else fmu.setReal)([vr[name]], [value])
-    fmu.exitInitializationMode()
-    ctl = make_controller(s)
-    out = [vr[n] for n in OUTS]
-    y = fmu.getReal(out)
-    prev = list(y)
-    f_e, taus = [], []
-    for n in range(N + 1):
-        t = n * h
-        tau = ctl.step(t, prev)  # Jacobi: the previous communication point's outputs
-        f_e.append(y[8])
-        taus.append(tau)
-        if n == N:
-            break
-        prev = list(y)
-        fmu.setReal([vr["tau1"], vr["tau2"]], list(tau))
-        fmu.doStep(t, (n + 1) * h - t)
-        y = fmu.getReal(out)
-    fmu.terminate()
-    fmu.freeInstance()
+    h = s.run.step
+    taus: list = []
+    f_e = fmpy_jacobi(s, lambda n: (n * h, (n + 1) * h - n * h), taus)
 
     np.testing.assert_allclose(res.columns["f_e"], f_e, rtol=0, atol=1e-12)
     np.testing.assert_allclose(res.columns["tau1"], [t[0] for t in taus], rtol=0, atol=1e-12)

@@ -148,6 +148,7 @@ def _cmd_build(args) -> int:
 
 def _cmd_run(args) -> int:
     from .engine.batch import check_plants, duplicate_names, run_batch
+    from .engine.master import resolve_fmu
     from .plant.build import DEFAULT_FMU, ensure_fmu_or_report, fmu_is_stale
     from .scenario.schema import ScenarioError, load_scenario
 
@@ -179,7 +180,7 @@ def _cmd_run(args) -> int:
         if default is None:
             return EXIT_BUILD
         print(f"built {default}", file=sys.stderr)
-    fmus = [Path(s.plant.fmu) if s.plant.fmu is not None else default for s in scenarios]
+    fmus = [resolve_fmu(s, default) for s in scenarios]
     problem = check_plants(scenarios, fmus)
     if problem:
         print(f"error: {problem}", file=sys.stderr)

@@ -34,10 +34,13 @@ Sink = Callable[[np.ndarray], None]
 CHUNK = 256
 
 
-def resolve_fmu(scenario: Scenario) -> Path:
-    """The scenario's plant FMU; the default one is (re)built from plant_src/ when missing or stale."""
+def resolve_fmu(scenario: Scenario, default: Path | None = None) -> Path:
+    """The scenario's plant FMU; the default one is (re)built from plant_src/ when missing or
+    stale, or is ``default`` when the caller has just checked (or built) it."""
     if scenario.plant.fmu is not None:
         return Path(scenario.plant.fmu)
+    if default is not None:
+        return Path(default)
     from ..plant.build import ensure_fmu
     return Path(ensure_fmu())
 

@@ -118,6 +118,7 @@ class FMUPlant(ContractMapping):
         self._fatal = False
         self._instantiated = False
         self._initialized = False
+        self._last_reset_check = None  # (key, params, problems, environment_sent, notes) of `_reset_check`
         md = read_plant_description(self.path)
         self.model_description = md
         self.fmi_version = 2 if md.fmiVersion == "2.0" else 3  # read_plant_description refused others
@@ -341,7 +342,7 @@ class FMUPlant(ContractMapping):
         if not all(type(v) in (bool, int, float, str) for _, v in items):  # a table value: checked every time
             return self._check_parameters(parameters, environment)
         key = (len(parameters), tuple((k, type(v), repr(v)) for k, v in items))  # repr: -0.0 is not 0.0
-        last = getattr(self, "_last_reset_check", None)
+        last = self._last_reset_check
         if last is None or last[0] != key:
             params, problems = self._check_parameters(parameters, environment)
             last = self._last_reset_check = (key, params, problems, self.environment_sent, list(self.notes))

@@ -61,6 +61,18 @@ def _file_key(path: Path) -> tuple:
     return (str(path.resolve()), st.st_size, st.st_mtime_ns)
 
 
+def _once_per_version(cache: dict, path: Path, read):
+    """``read(path)``, kept in ``cache`` by the file's version (`_file_key`; at most 33 kept):
+    a file is read once per process and version, and a forked child inherits the reads."""
+    key = _file_key(path)
+    if key not in cache:
+        value = read(path)
+        if len(cache) > 32:
+            cache.clear()
+        cache[key] = value
+    return cache[key]
+
+
 def fmi_version_of(path) -> str | None:
     """The ``fmiVersion`` attribute of an FMU's modelDescription.xml (None when absent).
 
@@ -75,15 +87,9 @@ def fmi_version_of(path) -> str | None:
     """
     path = Path(path)
     try:
-        key = _file_key(path)
-    except OSError as exc:
+        return _once_per_version(_VERSIONS, path, _read_fmi_version)
+    except OSError as exc:  # the file's stat (its reading says the same in _read_fmi_version)
         raise PlantError(path, f"not a readable FMU: {exc}") from exc
-    if key not in _VERSIONS:
-        version = _read_fmi_version(path)
-        if len(_VERSIONS) > 32:
-            _VERSIONS.clear()
-        _VERSIONS[key] = version
-    return _VERSIONS[key]
 
 
 def _read_fmi_version(path: Path) -> str | None:
@@ -105,14 +111,8 @@ def _model_description(path):
     """fmpy's model description of the FMU at ``path``, read once per process and file version
     (keyed by the resolved path, size and modification time; issue 24: it was read up to three
     times a process)."""
-    key = _file_key(Path(path))
-    md = _DESCRIPTIONS.get(key)
-    if md is None:
-        md = read_model_description(str(path), validate=False)
-        if len(_DESCRIPTIONS) > 32:
-            _DESCRIPTIONS.clear()
-        _DESCRIPTIONS[key] = md
-    return md
+    return _once_per_version(_DESCRIPTIONS, Path(path),
+                             lambda p: read_model_description(str(p), validate=False))
 
 
 def read_plant_description(path):

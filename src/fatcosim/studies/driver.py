@@ -202,9 +202,7 @@ def _checked(study: Study, out: Path, stop, jobs, scheduler, stream: TextIO) -> 
     except OSError as exc:
         raise StudyInputError(f"{out}: cannot write {study.what} here: {exc.strerror or exc}") from None
     try:
-        study.begin(owned, stream)
-        done = _run(study, specs, stop, jobs, scheduler, stream)
-        return done if isinstance(done, Outcome) else study.finish(done, stream)
+        return _begin_run_finish(study, owned, specs, stop, jobs, scheduler, stream)
     except OSError as exc:  # a full disk: one line, no summary (the folder never looks complete)
         study.write_failed()
         raise WriteFailed(write_failure(str(out), exc, study.not_written)) from None
@@ -225,9 +223,7 @@ def _staged(study: Study, out: Path, specs, stop, jobs, scheduler, stream: TextI
     staged = None
     try:
         staged = StagedDir(out.parent, out.name, study.kind)
-        study.begin(staged, stream)
-        done = _run(study, specs, stop, jobs, scheduler, stream)
-        outcome = done if isinstance(done, Outcome) else study.finish(done, stream)
+        outcome = _begin_run_finish(study, staged, specs, stop, jobs, scheduler, stream)
         if not study.whole():
             return outcome  # nothing ran: the earlier folder (if any) stays
         staged.commit()
@@ -242,6 +238,13 @@ def _staged(study: Study, out: Path, specs, stop, jobs, scheduler, stream: TextI
     finally:
         if staged is not None:
             staged.discard()
+
+
+def _begin_run_finish(study: Study, folder, specs, stop, jobs, scheduler, stream: TextIO) -> Outcome:
+    """:meth:`Study.begin` in ``folder`` (an `OwnedFolder` or a staged one), then steps 5 and 6."""
+    study.begin(folder, stream)
+    done = _run(study, specs, stop, jobs, scheduler, stream)
+    return done if isinstance(done, Outcome) else study.finish(done, stream)
 
 
 def _run(study: Study, specs, stop, jobs, scheduler, stream: TextIO) -> Finished | Outcome:
